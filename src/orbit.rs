@@ -45,19 +45,32 @@ impl Sample {
     }
 }
 
-/// The rate of change of component `k`: for positions it is a state component, for rates the
-/// right-hand side.
-fn derivative<S: System>(sys: &S, x: &State, k: usize) -> f64 {
+/// The rate of change of component `k` at `x`, given `f = f(x)`: for positions it is a state
+/// component, for rates the right-hand side.
+#[inline]
+fn rate(x: &State, f: &State, k: usize) -> f64 {
     match k {
         0 => x[1],
         2 => x[3],
-        _ => sys.f(x)[k],
+        _ => f[k],
     }
 }
 
-/// Extremum of component `k` in the step `[0, h]` from `x` where its derivative changes sign
-/// from `d0` to `d1`, located by the Illinois method with single Radau steps from `x` (each
-/// evaluation is full order 5, so the extreme value is as accurate as the integrator).
+/// The second derivative of component `k` at `x` (`f = f(x)`): `f_{k+1}` for positions,
+/// `(J f)_k` for rates.
+fn second_rate<S: System>(sys: &S, x: &State, f: &State, k: usize) -> f64 {
+    match k {
+        0 => f[1],
+        2 => f[3],
+        _ => (sys.jac(x) * f)[k],
+    }
+}
+
+/// Extremum of component `k` in the step `[0, h]` from `x` where its rate changes sign from
+/// `d0` to `d1`: Newton's method on the rate (second derivative exact), safeguarded by the
+/// sign bracket, each iterate a single Radau step from `x` (full order 5, so the extreme value
+/// is as accurate as the integrator). The value is flat at the extremum: a time error `δ`
+/// changes it by `½|x''|δ²`, so iterating until `δ ≤ 1e-7 h` leaves it exact to round-off.
 fn refine_extremum<S: System>(
     sys: &S,
     x: &State,
@@ -67,42 +80,116 @@ fn refine_extremum<S: System>(
     d1: f64,
     stats: &mut Stats,
 ) -> Result<f64, OdeError> {
-    let (mut a, mut b, mut fa, mut fb) = (0.0, h, d0, d1);
+    let (mut a, mut b, mut fa) = (0.0, h, d0);
+    let mut t = (a * d1 - b * d0) / (d1 - d0);
+    if !(t.is_finite() && t > a && t < b) {
+        t = 0.5 * (a + b);
+    }
     let mut best = f64::NAN;
-    let mut side = 0i8;
     for _ in 0..40 {
-        let t = (a * fb - b * fa) / (fb - fa);
-        let t = if t.is_finite() && t > a && t < b {
-            t
-        } else {
-            0.5 * (a + b)
-        };
         let y = ode::step(sys, x, t, stats)?;
+        let fy = sys.f(&y);
+        stats.f_evals += 1;
         best = y[k];
-        let ft = derivative(sys, &y, k);
-        if ft == 0.0 || (b - a) <= 1e-13 * h {
+        let ft = rate(&y, &fy, k);
+        if ft == 0.0 {
             break;
         }
         if (ft > 0.0) == (fa > 0.0) {
             a = t;
             fa = ft;
-            if side == -1 {
-                fb *= 0.5;
-            }
-            side = -1;
         } else {
             b = t;
-            fb = ft;
-            if side == 1 {
-                fa *= 0.5;
-            }
-            side = 1;
         }
-        if (b - a) <= 1e-12 * h {
+        let slope = second_rate(sys, &y, &fy, k);
+        let tn = t - ft / slope;
+        let tn = if tn.is_finite() && tn > a && tn < b {
+            tn
+        } else {
+            0.5 * (a + b)
+        };
+        if (tn - t).abs() <= 1e-7 * h || (b - a) <= 1e-12 * h {
             break;
         }
+        t = tn;
     }
     Ok(best)
+}
+
+/// A step of the grid in which the rate of one component changes sign.
+#[derive(Debug, Clone, Copy)]
+struct SignChange {
+    k: usize,
+    x: State,
+    h: f64,
+    d0: f64,
+    d1: f64,
+    /// The larger of `|x_k|` at the two ends of the step.
+    coarse: f64,
+}
+
+/// The amplitudes of a trajectory integrated in equal steps, observed step by step: the grid
+/// maxima of `|x_k|`, and the steps where a rate changes sign. [`Extrema::amplitudes`] then
+/// refines only the extrema that can matter (those whose grid value is at least half the grid
+/// maximum: within one step an extremum exceeds its grid neighbours by `O(h²)`, far less).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Extrema {
+    grid: [f64; 4],
+    rate: [f64; 4],
+    changes: Vec<SignChange>,
+}
+
+impl Extrema {
+    /// Starts (or restarts, keeping the allocation) at the initial state `x0`.
+    pub(crate) fn start<S: System>(&mut self, sys: &S, x0: &State) {
+        let f = sys.f(x0);
+        for k in 0..4 {
+            self.grid[k] = x0[k].abs();
+            self.rate[k] = rate(x0, &f, k);
+        }
+        self.changes.clear();
+    }
+
+    /// Observes the step of size `h` from `x` to `y`.
+    pub(crate) fn step<S: System>(&mut self, sys: &S, x: &State, y: &State, h: f64) {
+        let f = sys.f(y);
+        for k in 0..4 {
+            self.grid[k] = self.grid[k].max(y[k].abs());
+            let (d0, d1) = (self.rate[k], rate(y, &f, k));
+            if (d0 > 0.0 && d1 <= 0.0) || (d0 < 0.0 && d1 >= 0.0) {
+                self.changes.push(SignChange {
+                    k,
+                    x: *x,
+                    h,
+                    d0,
+                    d1,
+                    coarse: x[k].abs().max(y[k].abs()),
+                });
+            }
+            self.rate[k] = d1;
+        }
+    }
+
+    /// The amplitudes: grid maxima raised to the refined extrema.
+    pub(crate) fn amplitudes<S: System>(
+        &self,
+        sys: &S,
+        stats: &mut Stats,
+    ) -> Result<Amplitudes, OdeError> {
+        let mut amax = self.grid;
+        for c in &self.changes {
+            if c.coarse >= 0.5 * self.grid[c.k] {
+                let e = refine_extremum(sys, &c.x, c.h, c.k, c.d0, c.d1, stats)?;
+                amax[c.k] = amax[c.k].max(e.abs());
+            }
+        }
+        Ok(Amplitudes {
+            lateral_amplitude: amax[0],
+            lateral_velocity_amplitude: amax[1],
+            yaw_amplitude: amax[2],
+            yaw_rate_amplitude: amax[3],
+        })
+    }
 }
 
 /// Integrates one period `period` (s) from `s` in `n` steps, returning the end state, the
@@ -122,41 +209,18 @@ pub fn sample_period(
     if keep {
         states.push(*s);
     }
-    let mut amax = [0.0f64; 4];
-    for k in 0..4 {
-        amax[k] = s[k].abs();
-    }
+    let mut ex = Extrema::default();
+    ex.start(&sys, s);
     let mut x = *s;
-    let mut d = [0.0; 4];
-    for (k, dk) in d.iter_mut().enumerate() {
-        *dk = derivative(&sys, &x, k);
-    }
     for i in 0..n {
         let y = ode::step(&sys, &x, h, stats).map_err(|e| e.at(i as f64 * h))?;
-        for k in 0..4 {
-            amax[k] = amax[k].max(y[k].abs());
-            let dn = derivative(&sys, &y, k);
-            if (d[k] > 0.0 && dn <= 0.0) || (d[k] < 0.0 && dn >= 0.0) {
-                let e = refine_extremum(&sys, &x, h, k, d[k], dn, stats)?;
-                amax[k] = amax[k].max(e.abs());
-            }
-            d[k] = dn;
-        }
+        ex.step(&sys, &x, &y, h);
         if keep {
             states.push(y);
         }
         x = y;
     }
-    Ok((
-        x,
-        Amplitudes {
-            lateral_amplitude: amax[0],
-            lateral_velocity_amplitude: amax[1],
-            yaw_amplitude: amax[2],
-            yaw_rate_amplitude: amax[3],
-        },
-        states,
-    ))
+    Ok((x, ex.amplitudes(&sys, stats)?, states))
 }
 
 /// `samples` equally spaced states over one period starting at `s` (the last sample is at
