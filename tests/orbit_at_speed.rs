@@ -141,3 +141,53 @@ fn requests_outside_the_branch_are_refused_with_the_reason() {
     assert!(orbit_at_speed(&c, &b, v0 * 1.0001, 0).is_ok());
     assert!(orbit_at_speed(&c, &b, vmax, 0).is_ok());
 }
+
+#[test]
+fn refined_amplitudes_equal_the_maxima_of_a_dense_sampling() {
+    // The amplitudes come from the integration grid, with only the extrema that can matter
+    // refined (Newton on the rate). Check all four against the maxima of 40 000 samples of
+    // the same orbit, each sample a full-order Radau value: a sampled maximum lies below the
+    // true one by at most (π/40000)²/2 ≈ 3e-9 relative for a near-harmonic component, and
+    // never above it (so it may only undershoot, by that bound plus the sample's own error).
+    for (h3r, p3r) in [(1.0, 0.0), (5.0, 0.2), (0.5, 0.2)] {
+        let (c, b) = setup(h3r, p3r);
+        let pt = b.points.last().unwrap();
+        let s = State::from_row_slice(&pt.initial_state);
+        let n = c.branch.steps_per_period;
+        let (_, a, _) = hopf_wheelset::orbit::sample_period(
+            &c.wheelset,
+            pt.gamma,
+            &s,
+            pt.period,
+            n,
+            false,
+            &mut Stats::default(),
+        )
+        .unwrap();
+        let dense = hopf_wheelset::orbit::orbit_samples(
+            &c.wheelset,
+            pt.gamma,
+            &s,
+            pt.period,
+            40_000,
+            n,
+            &mut Stats::default(),
+        )
+        .unwrap();
+        let mx = |f: fn(&hopf_wheelset::orbit::Sample) -> f64| {
+            dense.iter().map(|q| f(q).abs()).fold(0.0, f64::max)
+        };
+        for (got, want, what) in [
+            (a.lateral_amplitude, mx(|q| q.z), "z"),
+            (a.lateral_velocity_amplitude, mx(|q| q.z_dot), "z_dot"),
+            (a.yaw_amplitude, mx(|q| q.theta), "theta"),
+            (a.yaw_rate_amplitude, mx(|q| q.theta_dot), "theta_dot"),
+        ] {
+            let d = (got - want) / want;
+            assert!(
+                (-1e-11..1e-8).contains(&d),
+                "h3={h3r} p3={p3r} {what}: refined {got} vs dense {want} (rel {d:e})"
+            );
+        }
+    }
+}
