@@ -18,8 +18,14 @@ pub struct BranchSettings {
     pub weber_tolerance: f64,
     /// Cap on the iterations (44) per ε.
     pub weber_max_iterations: usize,
-    /// Radau IIA steps per period in every initial-value problem (45).
+    /// Radau IIA steps per period in every initial-value problem (45) of Weber's sweep, of
+    /// the orbit solved at a requested speed, and of the simulation's largest step.
     pub steps_per_period: usize,
+    /// Radau IIA steps per period along the continued branch. The error is `O(h⁵)`: measured
+    /// against 1600 steps on the paper's default case, 100 steps give amplitudes to 9e-7 and
+    /// periods to 3e-12 (relative), 400 steps to 8e-10. Orbits served at a requested speed are
+    /// re-solved from this branch with `steps_per_period`.
+    pub continuation_steps_per_period: usize,
     /// Forward speed of the simulated time series (m/s).
     pub simulation_speed: f64,
     /// Length of the simulated time series (s).
@@ -32,8 +38,9 @@ pub struct BranchSettings {
     pub max_speed_ratio: f64,
     /// Continuation ends at this lateral amplitude max|z| (nondimensional).
     pub max_lateral_amplitude: f64,
-    /// Initial pseudo-arclength step in the scaled unknowns `(s, T/T0, Γ/Γ0)`; the step adapts
-    /// between 1e-7 and ten times this.
+    /// Initial pseudo-arclength step in the scaled unknowns `u = (s, T/T0, Γ/Γ0)`; the step
+    /// adapts to the predictor's accuracy between 1e-7 and ten times this times `|u|` (so a
+    /// smaller value also makes a denser branch).
     pub continuation_step: f64,
     /// Cap on the number of continuation points.
     pub continuation_max_points: usize,
@@ -53,6 +60,7 @@ impl Default for BranchSettings {
             weber_tolerance: 1e-11,
             weber_max_iterations: 200,
             steps_per_period: 400,
+            continuation_steps_per_period: 100,
             simulation_speed: 3.3,
             simulation_duration: 60.0,
             simulation_samples: 600,
@@ -210,6 +218,12 @@ pub const PARAMS: &[ParamSpec] = &[
         "continuation ends at this max|z| (z = y/b)"
     ),
     spec!(
+        "continuation_steps_per_period",
+        "1",
+        "Radau IIA steps per period along the continued branch",
+        int
+    ),
+    spec!(
         "continuation_step",
         "1",
         "initial pseudo-arclength step (scaled unknowns)"
@@ -305,6 +319,7 @@ impl Config {
             "simulation_initial_z" => b.simulation_initial_z,
             "max_speed_ratio" => b.max_speed_ratio,
             "max_lateral_amplitude" => b.max_lateral_amplitude,
+            "continuation_steps_per_period" => b.continuation_steps_per_period as f64,
             "continuation_step" => b.continuation_step,
             "continuation_max_points" => b.continuation_max_points as f64,
             "branch_method" => b.branch_method as f64,
@@ -343,6 +358,7 @@ impl Config {
             "simulation_initial_z" => b.simulation_initial_z = v,
             "max_speed_ratio" => b.max_speed_ratio = v,
             "max_lateral_amplitude" => b.max_lateral_amplitude = v,
+            "continuation_steps_per_period" => b.continuation_steps_per_period = as_count(name, v)?,
             "continuation_step" => b.continuation_step = v,
             "continuation_max_points" => b.continuation_max_points = as_count(name, v)?,
             "branch_method" => b.branch_method = as_count(name, v)?,
@@ -444,6 +460,12 @@ impl Config {
         )?;
         let (lo, hi) = limits::STEPS_PER_PERIOD;
         count("steps_per_period", b.steps_per_period, lo, hi)?;
+        count(
+            "continuation_steps_per_period",
+            b.continuation_steps_per_period,
+            lo,
+            hi,
+        )?;
         count(
             "simulation_samples",
             b.simulation_samples,

@@ -12,11 +12,16 @@
 //!
 //! Unknowns, scaled: `u = (s, T/T0, Γ/Γ0)`. Equations: `x(T; s, Γ) − s = 0`, the phase
 //! condition `s1 = z(0) = 0` (Weber's `eᵀs = 0`), and the arclength condition
-//! `t·(u − u_pred) = 0` with the unit tangent `t` (null vector of the 5×6 Jacobian). Step size:
-//! grows by 1.5 after an easy correction (≤ 3 Newton iterations), shrinks by 0.7 after a hard
-//! one (≥ 6), halves on failure. Folds (a sign change of `dΓ/ds` along the tangent) do not stop
-//! it; they are reported as special points, as are multiplier crossings of the unit circle
-//! (+1, −1, complex pair).
+//! `t·(u − u_pred) = 0` with the unit tangent `t` (null vector of the 5×6 Jacobian).
+//! Predictor: the cubic Hermite curve through the last two points and their tangents (error
+//! `O(Δs⁴)`). Step size: chosen so that the corrector lands `1e-4·|u|` from the prediction
+//! (then two Newton corrections reach the `1e-12` residual), at most twice or half the last
+//! one, at most `10·continuation_step·|u|`; halved on failure. Each point's amplitudes come from
+//! the very integration that certified it. Folds (a sign change of `dΓ/ds` along the tangent)
+//! do not stop it; they are reported as special points, as are multiplier crossings of the
+//! unit circle (+1, −1, complex pair). The continuation integrates with
+//! `continuation_steps_per_period` (default 100: amplitudes and periods to 1e-5, the accuracy
+//! of AUTO-07p's default; tested against 800 steps).
 //!
 //! # Reference
 //! E. Doedel, H. B. Keller, J. P. Kernévez, "Numerical analysis and control of bifurcation
@@ -163,6 +168,7 @@ fn evaluate(
     h: &HopfPoint,
     u: &V6,
     n: usize,
+    extrema: &mut orbit::Extrema,
     stats: &mut Stats,
 ) -> Result<Eval, String> {
     let s = State::new(u[0], u[1], u[2], u[3]);
@@ -173,7 +179,11 @@ fn evaluate(
         ));
     }
     let sys = Wheelset { params: p, gamma };
-    let (x, d) = ode::integrate_sensitivity(&sys, &s, t, n, stats).map_err(|e| e.to_string())?;
+    extrema.start(&sys, &s);
+    let (x, d) = ode::integrate_sensitivity_observed(&sys, &s, t, n, stats, |a, b, dt| {
+        extrema.step(&sys, a, b, dt)
+    })
+    .map_err(|e| e.to_string())?;
     let phi: Mat4 = d.fixed_view::<4, 4>(0, 0).into_owned();
     let mut g = SVector::<f64, 5>::zeros();
     g.fixed_rows_mut::<4>(0).copy_from(&(x - s));
@@ -205,6 +215,34 @@ fn to_u(h: &HopfPoint, s: &[f64; 4], period: f64, gamma: f64) -> V6 {
     V6::from_column_slice(&[s[0], s[1], s[2], s[3], period / h.period0, gamma / h.gamma0])
 }
 
+/// Relative distance `|u_corrected − u_predicted| / |u|` the step control aims at. With
+/// Newton's quadratic convergence a predictor this close needs two corrections to reach the
+/// `1e-12` residual (plus the evaluation that certifies it); measured over the six paper cases
+/// 1e-4 gave the fewest evaluations per unit of branch.
+const PREDICTOR_TARGET: f64 = 1e-4;
+
+/// The predictor at arclength `step` beyond `u`: the cubic Hermite curve through the previous
+/// point and `u` with their unit tangents (error `O(step⁴)`), or the tangent line from `u`
+/// when there is no previous point.
+fn predict(u: &V6, t: &V6, prev: Option<&(V6, V6)>, step: f64) -> V6 {
+    let Some((up, tp)) = prev else {
+        return u + t * step;
+    };
+    let d = (u - up).norm();
+    // far beyond the last interval the cubic's extrapolation is worse than the line
+    if !(d > 0.0 && step <= 3.0 * d) {
+        return u + t * step;
+    }
+    // parameter s = 0 at the previous point, 1 at u, 1 + step/d at the prediction
+    let x = 1.0 + step / d;
+    let (x2, x3) = (x * x, x * x * x);
+    let h00 = 2.0 * x3 - 3.0 * x2 + 1.0;
+    let h10 = x3 - 2.0 * x2 + x;
+    let h01 = -2.0 * x3 + 3.0 * x2;
+    let h11 = x3 - x2;
+    up * h00 + tp * (h10 * d) + u * h01 + t * (h11 * d)
+}
+
 /// Continues the branch from two converged Weber points (the first two of `start`), or from
 /// the Hopf point's leading-order orbit when Weber gave fewer than two.
 pub fn continue_branch(
@@ -214,7 +252,7 @@ pub fn continue_branch(
     settings: &BranchSettings,
     mut observe: impl FnMut(&ContinuationPoint),
 ) -> Result<ContinuationBranch, String> {
-    let n = settings.steps_per_period;
+    let n = settings.continuation_steps_per_period;
     let mut stats = Stats::default();
     let (u0, u1) = if start.len() >= 2 {
         (
@@ -235,11 +273,13 @@ pub fn continue_branch(
     };
     let mut t_prev = (u1 - u0) / (u1 - u0).norm();
     let mut u = u0;
-    // correct the start at fixed Γ/Γ0 (it is a Weber point: already converged to 1e-11)
+    // the previous accepted point and its tangent, for the Hermite predictor
+    let mut prev: Option<(V6, V6)> = None;
     let mut points: Vec<ContinuationPoint> = Vec::new();
     let mut special = Vec::new();
+    let mut extrema = orbit::Extrema::default();
     let mut step = settings.continuation_step.min((u1 - u0).norm().max(1e-3));
-    let (min_step, max_step) = (1e-7, settings.continuation_step * 10.0);
+    let min_step = 1e-7;
     let mut steps_tried = 0;
     let mut newton_total = 0;
     let mut first = true;
@@ -249,13 +289,19 @@ pub fn continue_branch(
             end = EndReason::MaxPoints;
             break;
         }
-        // predictor
-        let u_pred = if first { u } else { u + t_prev * step };
+        // steps are bounded relative to the size of u (the lateral velocity in s grows to
+        // tens along the branch while T/T0 and Γ/Γ0 stay near 1)
+        step = step.min(settings.continuation_step * 10.0 * u.norm().max(1.0));
+        let u_pred = if first {
+            u
+        } else {
+            predict(&u, &t_prev, prev.as_ref(), step)
+        };
         let mut v = u_pred;
         let mut ok = None;
         steps_tried += 1;
         for it in 1..=10 {
-            let ev = match evaluate(p, h, &v, n, &mut stats) {
+            let ev = match evaluate(p, h, &v, n, &mut extrema, &mut stats) {
                 Ok(e) => e,
                 Err(_) => break,
             };
@@ -305,10 +351,11 @@ pub fn continue_branch(
             end = EndReason::StepTooSmall("singular tangent system".into());
             break;
         };
-        // accept
+        // accept: the amplitudes come from the integration that certified the point
         let s = State::new(v[0], v[1], v[2], v[3]);
         let (period, gamma) = (v[4] * h.period0, v[5] * h.gamma0);
-        let (_, amps, _) = orbit::sample_period(p, gamma, &s, period, n, false, &mut stats)
+        let amps = extrema
+            .amplitudes(&Wheelset { params: p, gamma }, &mut stats)
             .map_err(|e| e.to_string())?;
         let multipliers = floquet_multipliers(&ev.phi);
         let stable = multipliers[1..].iter().all(|m| m.norm() < 1.0);
@@ -333,25 +380,41 @@ pub fn continue_branch(
             step: if first { 0.0 } else { step },
             tangent_gamma: t_new[5],
         };
-        if let Some(prev) = points.last() {
-            if let Some(sp) = classify(prev, &pt, points.len()) {
+        if let Some(last) = points.last() {
+            if let Some(sp) = classify(last, &pt, points.len()) {
                 special.push(sp);
             }
         }
         observe(&pt);
         let (ratio, amp) = (1.0 / pt.gamma_ratio, pt.lateral_amplitude);
         points.push(pt);
-        u = v;
-        t_prev = t_new;
         if first {
             // the tangent keeps the orientation of the secant from Weber's first to second
             // point: towards larger amplitude, whichever way the speed goes
             first = false;
-        } else if iters <= 3 {
-            step = (step * 1.5).min(max_step);
-        } else if iters >= 6 {
-            step *= 0.7;
+        } else {
+            // the predictor error is O(step^q): q = 4 for the Hermite curve, 2 for the line
+            let q = if prev.is_some() { 4.0 } else { 2.0 };
+            let dist = (v - u_pred).norm() / v.norm();
+            let mut factor = if dist > 0.0 {
+                (PREDICTOR_TARGET / dist).powf(1.0 / q)
+            } else {
+                2.0
+            };
+            factor = factor.clamp(0.5, 2.0);
+            if iters >= 6 {
+                factor = factor.min(0.7);
+            }
+            step *= factor;
         }
+        // (the first point was corrected from u at fixed ε: no previous point yet)
+        prev = if points.len() > 1 {
+            Some((u, t_prev))
+        } else {
+            None
+        };
+        u = v;
+        t_prev = t_new;
         if ratio >= settings.max_speed_ratio || ratio <= 1.0 / settings.max_speed_ratio {
             end = EndReason::MaxSpeedRatio;
             break;
@@ -429,6 +492,7 @@ pub fn continued_branch_observed(
     let mut near = cfg.branch;
     near.epsilon_max = 0.02;
     near.epsilon_points = 2;
+    near.steps_per_period = cfg.branch.continuation_steps_per_period;
     let start = crate::weber::sweep(&cfg.wheelset, h, &near, |_| {})?;
     continue_branch(&cfg.wheelset, h, &start.points, &cfg.branch, observe)
 }

@@ -430,12 +430,26 @@ pub fn integrate_sensitivity<S: System>(
     n: usize,
     stats: &mut Stats,
 ) -> Result<(State, Sensitivity), OdeError> {
+    integrate_sensitivity_observed(sys, x0, duration, n, stats, |_, _, _| {})
+}
+
+/// [`integrate_sensitivity`], calling `observe(x, y, h)` after each step from `x` to `y` of
+/// size `h` (s).
+pub fn integrate_sensitivity_observed<S: System>(
+    sys: &S,
+    x0: &State,
+    duration: f64,
+    n: usize,
+    stats: &mut Stats,
+    mut observe: impl FnMut(&State, &State, f64),
+) -> Result<(State, Sensitivity), OdeError> {
     let h = duration / n as f64;
     let mut x = *x0;
     let mut acc = identity_sensitivity();
     for k in 1..=n {
         let (y, d) = step_variational(sys, &x, h, stats).map_err(|e| e.at((k - 1) as f64 * h))?;
         acc = chain(&d, &acc);
+        observe(&x, &y, h);
         x = y;
     }
     Ok((x, acc))

@@ -20,11 +20,16 @@ const CASES: [(f64, f64); 6] = [
     (5.0, 0.2),
 ];
 
+/// The branch of a paper case at the *tight* discretisation (the continuation at the same
+/// 400 steps per period as Weber's sweep): these tests check the mathematics of the continuous
+/// problem, which the fast default (100 steps) meets only to its stated accuracy (see
+/// `the_fast_default_branch_agrees_with_a_tight_run_to_its_stated_accuracy`).
 fn setup(h3r: f64, p3r: f64) -> (Config, ContinuationBranch) {
-    let c = Config {
+    let mut c = Config {
         wheelset: WheelsetParams::paper_case(h3r, p3r),
         ..Config::default()
     };
+    c.branch.continuation_steps_per_period = c.branch.steps_per_period;
     let h = analyse(&c.wheelset).unwrap();
     let b = continued_branch(&c, &h).unwrap();
     (c, b)
@@ -261,26 +266,91 @@ fn a_disturbance_decays_below_v0_and_grows_above_it() {
 }
 
 #[test]
-fn the_fast_path_is_as_accurate_as_auto_and_agrees_with_a_tight_run() {
-    // 100 Radau steps per period (≈ 3× faster than the default 400) against 800: AUTO-07p's
-    // amplitude accuracy is ≈ 1e-5; measured here 8.7e-7 (amplitude) and 2.6e-12 (period)
-    // at 4, 6 and 8 m/s. Bounds: 5e-6 and 1e-10.
-    let run = |n: usize| {
-        let mut c = Config::default();
-        c.branch.steps_per_period = n;
+fn the_fast_default_branch_agrees_with_a_tight_run_to_its_stated_accuracy() {
+    // The default continues with 100 Radau steps per period; its stated accuracy is AUTO-07p's,
+    // 1e-5 relative in amplitudes and period. Each default point is checked against the same
+    // orbit solved with 800 steps (Newton shooting from the point itself):
+    // - at V ≥ 1.05 V0, at the same speed: amplitudes and period within 1e-5 (measured 4.6e-6
+    //   and 2.1e-6, both largest for p3 = 0.2 p1; the period of p3 = 0 to 3e-12);
+    // - nearer onset the amplitude at a fixed speed is ill-conditioned (max|z|² ∝ V − V0): the
+    //   discrete flow's damping error O(h⁶) moves its Hopf point, and with α' ≈ −3.6e-8 that is
+    //   5e-7 of Γ0. So there the comparison is at the same ε, with Newton-Weber at 800 steps:
+    //   Γ within 1e-6 (measured 5.05e-7 in every case), amplitudes within 1e-5 (measured 4.8e-7).
+    // Also: every default point closes, re-integrated with 1600 steps, to 1e-5 (measured
+    // ≤ 1.1e-8), the trivial multiplier is 1 to 1e-6, and the stability verdict is the tight one.
+    for (h3r, p3r) in CASES {
+        let c = Config {
+            wheelset: WheelsetParams::paper_case(h3r, p3r),
+            ..Config::default()
+        };
+        assert_eq!(c.branch.continuation_steps_per_period, 100);
         let h = analyse(&c.wheelset).unwrap();
         let b = continued_branch(&c, &h).unwrap();
-        [4.0, 6.0, 8.0].map(|v| orbits_at_speed(&c, &b, v, 0).unwrap()[0].clone())
-    };
-    let (fast, tight) = (run(100), run(800));
-    for (f, t) in fast.iter().zip(&tight) {
-        assert!(
-            rel(f.lateral_amplitude, t.lateral_amplitude) < 5e-6,
-            "{} m/s",
-            t.speed
+        let mut tight = c;
+        tight.branch.steps_per_period = 800;
+        // Newton on (44): the chord iteration from M alone does not reach ε ≈ 0.4 cold
+        tight.branch.weber_acceleration = 1;
+        let mats = weber::weber_matrices(&c.wheelset, &h).unwrap();
+        let (mut worst_far, mut worst_near, mut worst_gamma, mut worst_close) =
+            (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        let mut worst_t = 0.0f64;
+        for pt in &b.points {
+            let s = State::from_row_slice(&pt.initial_state);
+            let sys = Wheelset {
+                params: &c.wheelset,
+                gamma: pt.gamma,
+            };
+            let fine = ode::integrate(&sys, &s, pt.period, 1600, &mut Stats::default()).unwrap();
+            worst_close = worst_close.max((fine - s).norm() / s.norm());
+            assert!((pt.multipliers[0] - 1.0).norm() < 1e-6);
+            if pt.speed >= 1.05 * h.critical_speed {
+                let o = hopf_wheelset::orbit::solve_orbit(
+                    &tight, &h, pt.gamma, pt.speed, &s, pt.period, 0,
+                )
+                .unwrap();
+                worst_far = worst_far
+                    .max(rel(pt.lateral_amplitude, o.lateral_amplitude))
+                    .max(rel(pt.yaw_amplitude, o.yaw_amplitude));
+                worst_t = worst_t.max(rel(pt.period, o.period));
+                assert_eq!(pt.stable, o.stable);
+            } else {
+                let w = weber::solve_epsilon(
+                    &c.wheelset,
+                    &h,
+                    &mats,
+                    pt.epsilon,
+                    &tight.branch,
+                    &mut Stats::default(),
+                )
+                .unwrap();
+                worst_gamma = worst_gamma.max(rel(pt.gamma, w.gamma));
+                worst_near = worst_near
+                    .max(rel(pt.lateral_amplitude, w.lateral_amplitude))
+                    .max(rel(pt.yaw_amplitude, w.yaw_amplitude));
+            }
+        }
+        eprintln!(
+            "case {h3r}/{p3r}: {} points; amplitude error {worst_far:.2e} (V >= 1.05 V0), \
+             {worst_near:.2e} at fixed eps (Gamma {worst_gamma:.2e}); period {worst_t:.2e}; \
+             closure {worst_close:.2e}",
+            b.points.len()
         );
-        assert!(rel(f.yaw_amplitude, t.yaw_amplitude) < 5e-6);
-        assert!(rel(f.period, t.period) < 1e-10);
-        assert_eq!(f.stable, t.stable);
+        assert!(
+            worst_far < 1e-5,
+            "case {h3r}/{p3r}: amplitude {worst_far:e}"
+        );
+        assert!(worst_t < 1e-5, "case {h3r}/{p3r}: period {worst_t:e}");
+        assert!(
+            worst_near < 1e-5,
+            "case {h3r}/{p3r}: amplitude near onset {worst_near:e}"
+        );
+        assert!(
+            worst_gamma < 1e-6,
+            "case {h3r}/{p3r}: Gamma near onset {worst_gamma:e}"
+        );
+        assert!(
+            worst_close < 1e-5,
+            "case {h3r}/{p3r}: closure {worst_close:e}"
+        );
     }
 }
