@@ -243,8 +243,93 @@ fn predict(u: &V6, t: &V6, prev: Option<&(V6, V6)>, step: f64) -> V6 {
     up * h00 + tp * (h10 * d) + u * h01 + t * (h11 * d)
 }
 
+/// The sixth equation of the corrector, beside closure and phase: `c·u = value`.
+struct Constraint {
+    c: V6,
+    value: f64,
+}
+
+/// Newton's method on `G(u) = 0` with `constraint` from `v`: converged when the relative
+/// closure is ≤ 1e-12 and the update ≤ 1e-9·|u| (at most 10 evaluations, the last one the
+/// certificate of the point). Returns the point, the evaluations used and the last evaluation.
+fn correct(
+    p: &WheelsetParams,
+    h: &HopfPoint,
+    mut v: V6,
+    constraint: &Constraint,
+    n: usize,
+    extrema: &mut orbit::Extrema,
+    stats: &mut Stats,
+) -> Option<(V6, usize, Eval, f64)> {
+    for it in 1..=10 {
+        let ev = evaluate(p, h, &v, n, extrema, stats).ok()?;
+        let res = ev.g.norm() / v.fixed_rows::<4>(0).norm();
+        let mut a = SMatrix::<f64, 6, 6>::zeros();
+        a.fixed_view_mut::<5, 6>(0, 0).copy_from(&ev.j);
+        a.set_row(5, &constraint.c.transpose());
+        let mut rhs = V6::zeros();
+        rhs.fixed_rows_mut::<5>(0).copy_from(&(-ev.g));
+        rhs[5] = constraint.value - constraint.c.dot(&v);
+        let du = a.lu().solve(&rhs)?;
+        if !du.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        if res <= 1e-12 && du.norm() <= 1e-9 * v.norm() {
+            return Some((v, it, ev, res));
+        }
+        v += du;
+    }
+    None
+}
+
+/// The orbit at the converged `v` with its certifying evaluation `ev` (whose integration
+/// `extrema` observed).
+#[allow(clippy::too_many_arguments)]
+fn make_point(
+    p: &WheelsetParams,
+    h: &HopfPoint,
+    v: &V6,
+    ev: &Eval,
+    iterations: usize,
+    residual: f64,
+    step: f64,
+    tangent_gamma: f64,
+    extrema: &orbit::Extrema,
+    stats: &mut Stats,
+) -> Result<ContinuationPoint, String> {
+    let s = State::new(v[0], v[1], v[2], v[3]);
+    let (period, gamma) = (v[4] * h.period0, v[5] * h.gamma0);
+    let amps = extrema
+        .amplitudes(&Wheelset { params: p, gamma }, stats)
+        .map_err(|e| e.to_string())?;
+    let multipliers = floquet_multipliers(&ev.phi);
+    let stable = multipliers[1..].iter().all(|m| m.norm() < 1.0);
+    Ok(ContinuationPoint {
+        epsilon: h.p.dot(&s),
+        mu: gamma - h.gamma0,
+        gamma,
+        gamma_ratio: v[5],
+        speed: p.speed_from_gamma(gamma),
+        period,
+        lateral_amplitude: amps.lateral_amplitude,
+        lateral_velocity_amplitude: amps.lateral_velocity_amplitude,
+        yaw_amplitude: amps.yaw_amplitude,
+        yaw_rate_amplitude: amps.yaw_rate_amplitude,
+        iterations,
+        converged: true,
+        residual,
+        floquet_multiplier: multipliers[1],
+        multipliers,
+        stable,
+        initial_state: [s[0], s[1], s[2], s[3]],
+        step,
+        tangent_gamma,
+    })
+}
+
 /// Continues the branch from two converged Weber points (the first two of `start`), or from
-/// the Hopf point's leading-order orbit when Weber gave fewer than two.
+/// the Hopf point's leading-order orbit when Weber gave fewer than two. A branch that passes
+/// `max_speed_ratio` ends with an orbit solved exactly at `V = max_speed_ratio·V0`.
 pub fn continue_branch(
     p: &WheelsetParams,
     h: &HopfPoint,
@@ -292,47 +377,21 @@ pub fn continue_branch(
         // steps are bounded relative to the size of u (the lateral velocity in s grows to
         // tens along the branch while T/T0 and Γ/Γ0 stay near 1)
         step = step.min(settings.continuation_step * 10.0 * u.norm().max(1.0));
-        let u_pred = if first {
-            u
+        let (u_pred, constraint) = if first {
+            // fixed amplitude ε = pᵀs (Weber's own parameter): well conditioned even where
+            // fixed Γ is not (near onset |1 − μ| is ≈ 1e-7)
+            let mut c = V6::zeros();
+            c.fixed_rows_mut::<4>(0).copy_from(&h.p);
+            let value = c.dot(&u0);
+            (u, Constraint { c, value })
         } else {
-            predict(&u, &t_prev, prev.as_ref(), step)
+            let up = predict(&u, &t_prev, prev.as_ref(), step);
+            let value = t_prev.dot(&up);
+            (up, Constraint { c: t_prev, value })
         };
-        let mut v = u_pred;
-        let mut ok = None;
         steps_tried += 1;
-        for it in 1..=10 {
-            let ev = match evaluate(p, h, &v, n, &mut extrema, &mut stats) {
-                Ok(e) => e,
-                Err(_) => break,
-            };
-            let res = ev.g.norm() / v.fixed_rows::<4>(0).norm();
-            let mut a = SMatrix::<f64, 6, 6>::zeros();
-            a.fixed_view_mut::<5, 6>(0, 0).copy_from(&ev.j);
-            let mut rhs = V6::zeros();
-            rhs.fixed_rows_mut::<5>(0).copy_from(&(-ev.g));
-            if first {
-                // fixed amplitude ε = pᵀs (Weber's own parameter): well conditioned even where
-                // fixed Γ is not (near onset |1 − μ| is ≈ 1e-7)
-                for k in 0..4 {
-                    a[(5, k)] = h.p[k];
-                }
-                let eps0 = h.p.dot(&State::new(u0[0], u0[1], u0[2], u0[3]));
-                rhs[5] = -(h.p.dot(&State::new(v[0], v[1], v[2], v[3])) - eps0);
-            } else {
-                a.set_row(5, &t_prev.transpose());
-                rhs[5] = -t_prev.dot(&(v - u_pred));
-            }
-            let Some(du) = a.lu().solve(&rhs) else { break };
-            if !du.iter().all(|x| x.is_finite()) {
-                break;
-            }
-            if res <= 1e-12 && du.norm() <= 1e-9 * v.norm() {
-                ok = Some((it, ev, res));
-                break;
-            }
-            v += du;
-        }
-        let Some((iters, ev, res)) = ok else {
+        let corrected = correct(p, h, u_pred, &constraint, n, &mut extrema, &mut stats);
+        let Some((mut v, mut iters, mut ev, mut res)) = corrected else {
             if first {
                 return Err("the starting orbit did not converge under Newton shooting".into());
             }
@@ -347,39 +406,49 @@ pub fn continue_branch(
             continue;
         };
         newton_total += iters;
-        let Some(t_new) = tangent(&ev.j, &t_prev) else {
+        let Some(mut t_new) = tangent(&ev.j, &t_prev) else {
             end = EndReason::StepTooSmall("singular tangent system".into());
             break;
         };
-        // accept: the amplitudes come from the integration that certified the point
-        let s = State::new(v[0], v[1], v[2], v[3]);
-        let (period, gamma) = (v[4] * h.period0, v[5] * h.gamma0);
-        let amps = extrema
-            .amplitudes(&Wheelset { params: p, gamma }, &mut stats)
-            .map_err(|e| e.to_string())?;
-        let multipliers = floquet_multipliers(&ev.phi);
-        let stable = multipliers[1..].iter().all(|m| m.norm() < 1.0);
-        let pt = ContinuationPoint {
-            epsilon: h.p.dot(&s),
-            mu: gamma - h.gamma0,
-            gamma,
-            gamma_ratio: v[5],
-            speed: p.speed_from_gamma(gamma),
-            period,
-            lateral_amplitude: amps.lateral_amplitude,
-            lateral_velocity_amplitude: amps.lateral_velocity_amplitude,
-            yaw_amplitude: amps.yaw_amplitude,
-            yaw_rate_amplitude: amps.yaw_rate_amplitude,
-            iterations: iters,
-            converged: true,
-            residual: res,
-            floquet_multiplier: multipliers[1],
-            multipliers,
-            stable,
-            initial_state: [s[0], s[1], s[2], s[3]],
-            step: if first { 0.0 } else { step },
-            tangent_gamma: t_new[5],
-        };
+        let mut landed = false;
+        let ratio_end = 1.0 / settings.max_speed_ratio;
+        if !first && (v[5] - ratio_end) * (u[5] - ratio_end) < 0.0 {
+            // passed V/V0 = max_speed_ratio: land on it at fixed Γ/Γ0 (well conditioned this
+            // far from onset), from the chord between the last two points
+            let w = (ratio_end - u[5]) / (v[5] - u[5]);
+            let mut c = V6::zeros();
+            c[5] = 1.0;
+            let fixed = Constraint {
+                c,
+                value: ratio_end,
+            };
+            let guess = u + (v - u) * w;
+            if let Some((vl, il, el, rl)) =
+                correct(p, h, guess, &fixed, n, &mut extrema, &mut stats)
+            {
+                if let Some(tl) = tangent(&el.j, &t_prev) {
+                    newton_total += il;
+                    (v, iters, ev, res, t_new) = (vl, il, el, rl, tl);
+                    landed = true;
+                }
+            }
+            if !landed {
+                // keep the overshooting point, whose integration extrema must observe again
+                correct(p, h, v, &constraint, n, &mut extrema, &mut stats);
+            }
+        }
+        let pt = make_point(
+            p,
+            h,
+            &v,
+            &ev,
+            iters,
+            res,
+            if first { 0.0 } else { step },
+            t_new[5],
+            &extrema,
+            &mut stats,
+        )?;
         if let Some(last) = points.last() {
             if let Some(sp) = classify(last, &pt, points.len()) {
                 special.push(sp);
@@ -415,7 +484,7 @@ pub fn continue_branch(
         };
         u = v;
         t_prev = t_new;
-        if ratio >= settings.max_speed_ratio || ratio <= 1.0 / settings.max_speed_ratio {
+        if landed || ratio >= settings.max_speed_ratio || ratio <= 1.0 / settings.max_speed_ratio {
             end = EndReason::MaxSpeedRatio;
             break;
         }

@@ -95,12 +95,12 @@ impl WheelsetParams {
 
     /// Forward speed `V = f·k/(m·Γ)` (m/s) for a reciprocal speed `Γ` (s⁻¹).
     pub fn speed_from_gamma(&self, gamma: f64) -> f64 {
-        self.creep_coefficient * self.k / (self.mass * gamma)
+        self.creep_coefficient * self.k / self.mass / gamma
     }
 
     /// Reciprocal speed `Γ = f·k/(m·V)` (s⁻¹) for a forward speed `V` (m/s).
     pub fn gamma_from_speed(&self, speed: f64) -> f64 {
-        self.creep_coefficient * self.k / (self.mass * speed)
+        self.creep_coefficient * self.k / self.mass / speed
     }
 
     /// `β² = (h1 Σ − ρ p1)/(Σ + 1)` of eq. (55) (s⁻²).
@@ -153,6 +153,18 @@ impl WheelsetParams {
             if v <= 0.0 {
                 return Err(ParamError::new(name, v, "must be positive"));
             }
+        }
+        // the speed scale Γ·V = f k/m (m/s²) must be an ordinary number, or V ↔ Γ over- or
+        // underflows (a mass of 1e305 kg gave V0 = 0)
+        let scale = self.creep_coefficient * self.k / self.mass;
+        if !(1e-100..=1e100).contains(&scale) {
+            return Err(ParamError::new(
+                "mass",
+                self.mass,
+                format!(
+                    "creep_coefficient*k/mass = {scale:.3e} m/s^2 must be between 1e-100 and 1e100 (the speed scale of Gamma = f k/(m V))"
+                ),
+            ));
         }
         if self.rho < 0.0 {
             return Err(ParamError::new(
@@ -286,11 +298,21 @@ impl ParamError {
 
 impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "invalid parameter `{}` = {}: {}",
-            self.parameter, self.value, self.rule
-        )
+        let v = self.value;
+        // plain digits for ordinary values, exponent form where plain would be unreadable
+        if v.is_finite() && v != 0.0 && !(1e-4..1e15).contains(&v.abs()) {
+            write!(
+                f,
+                "invalid parameter `{}` = {v:e}: {}",
+                self.parameter, self.rule
+            )
+        } else {
+            write!(
+                f,
+                "invalid parameter `{}` = {v}: {}",
+                self.parameter, self.rule
+            )
+        }
     }
 }
 

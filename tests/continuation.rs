@@ -79,7 +79,12 @@ fn every_point_closes_and_its_trivial_multiplier_is_one() {
         let v0 = b.hopf.critical_speed;
         let last = b.points.last().unwrap();
         match b.end {
-            EndReason::MaxSpeedRatio => assert!(last.speed / v0 >= c.branch.max_speed_ratio),
+            // the last orbit is solved at exactly V = max_speed_ratio·V0 (to round-off)
+            EndReason::MaxSpeedRatio => assert!(
+                (last.speed / v0 - c.branch.max_speed_ratio).abs() < 1e-12,
+                "ends at V/V0 = {}",
+                last.speed / v0
+            ),
             EndReason::MaxLateralAmplitude => {
                 assert!(last.lateral_amplitude >= c.branch.max_lateral_amplitude)
             }

@@ -181,6 +181,15 @@ fn the_cli_refuses_bad_input_with_the_rule_and_never_panics() {
             "`h1` = NaN: must be a finite number",
         ),
         (&["hopf", "-p", "p1=-5"], "eq. 53"),
+        // found by the property test: V0 = f k/(m Γ0) underflowed to 0 and was printed
+        (
+            &["hopf", "-p", "mass=1.43e305"],
+            "`mass` = 1.43e305: creep_coefficient*k/mass = 1.867e-298 m/s^2",
+        ),
+        (
+            &["hopf", "-p", "creep_coefficient=1e-98"],
+            "creep_coefficient*k/mass = 2.205e-101 m/s^2 must be between 1e-100 and 1e100",
+        ),
         (&["branch", "-p", "rho=0.004"], "eq. 55"),
         (&["hopf", "-p", "mass=heavy"], "`mass` has type double"),
         (&["hopf", "-p", "nope=1"], "unknown parameter `nope`"),
