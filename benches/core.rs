@@ -8,9 +8,19 @@ use hopf_wheelset::config::Config;
 use hopf_wheelset::hopf::analyse;
 use hopf_wheelset::model::{State, WheelsetParams};
 use hopf_wheelset::ode::{self, Stats, Wheelset};
-use hopf_wheelset::{orbit, simulate, weber};
+use hopf_wheelset::{orbit, parallel, simulate, weber};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
+
+/// The paper's six cases (eq. 77): `(h3/h1, p3/p1)`.
+const CASES: [(f64, f64); 6] = [
+    (0.5, 0.0),
+    (0.5, 0.2),
+    (1.0, 0.0),
+    (1.0, 0.2),
+    (5.0, 0.0),
+    (5.0, 0.2),
+];
 
 /// Minimum and median of `reps` timings of `f`.
 fn time<T>(reps: usize, mut f: impl FnMut() -> T) -> (Duration, Duration) {
@@ -78,14 +88,7 @@ fn main() {
         "{:<22} {:>6} {:>8} {:>10} {:>12} {:>12} {:>12}",
         "Weber sweep, case", "points", "iters", "steps", "min", "median", "per point"
     );
-    for (h3r, p3r) in [
-        (0.5, 0.0),
-        (0.5, 0.2),
-        (1.0, 0.0),
-        (1.0, 0.2),
-        (5.0, 0.0),
-        (5.0, 0.2),
-    ] {
+    for (h3r, p3r) in CASES {
         let q = WheelsetParams::paper_case(h3r, p3r);
         let hq = analyse(&q).unwrap();
         let br = weber::sweep(&q, &hq, &cfg.branch, |_| {}).unwrap();
@@ -104,72 +107,52 @@ fn main() {
     }
     println!();
     println!(
-        "{:<22} {:>6} {:>6} {:>8} {:>10} {:>12} {:>12} {:>12}",
-        "continuation, case", "points", "tried", "newton", "steps", "min", "median", "per step"
+        "{:<22} {:>10} {:>6} {:>6} {:>8} {:>10} {:>12} {:>12} {:>12}",
+        "continuation, case",
+        "Hopf",
+        "points",
+        "tried",
+        "newton/pt",
+        "int. steps",
+        "min",
+        "median",
+        "per point"
     );
-    for (h3r, p3r) in [
-        (0.5, 0.0),
-        (0.5, 0.2),
-        (1.0, 0.0),
-        (1.0, 0.2),
-        (5.0, 0.0),
-        (5.0, 0.2),
-    ] {
-        let mut c = cfg;
-        c.wheelset = WheelsetParams::paper_case(h3r, p3r);
+    let cases: Vec<Config> = CASES
+        .iter()
+        .map(|&(a, b)| Config {
+            wheelset: WheelsetParams::paper_case(a, b),
+            ..cfg
+        })
+        .collect();
+    for (c, (h3r, p3r)) in cases.iter().zip(CASES) {
+        let (_, th) = time(reps * 10, || analyse(&c.wheelset).unwrap());
         let hq = analyse(&c.wheelset).unwrap();
-        let br = hopf_wheelset::continuation::continued_branch(&c, &hq).unwrap();
+        let br = hopf_wheelset::continuation::continued_branch(c, &hq).unwrap();
+        // the whole job, Hopf point included (what AUTO-07p's 0.25 s covers)
         let (a, b) = time(reps, || {
-            hopf_wheelset::continuation::continued_branch(&c, &hq).unwrap()
+            let hq = analyse(&c.wheelset).unwrap();
+            hopf_wheelset::continuation::continued_branch(c, &hq).unwrap()
         });
         println!(
-            "{:<22} {:>6} {:>6} {:>8} {:>10} {:>12} {:>12} {:>12}",
+            "{:<22} {:>10} {:>6} {:>6} {:>8.2} {:>10} {:>12} {:>12} {:>12}",
             format!("h3={h3r}h1 p3={p3r}p1"),
+            fmt(th),
             br.points.len(),
             br.steps_tried,
-            br.newton_iterations,
+            br.newton_iterations as f64 / br.points.len() as f64,
             br.stats.steps,
             fmt(a),
             fmt(b),
-            fmt(b / br.steps_tried.max(1) as u32)
+            fmt(b / br.points.len().max(1) as u32)
         );
     }
-    // the six cases in parallel on the free cores (std threads, one case per thread)
-    let cores = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
-    let cases: Vec<Config> = [
-        (0.5, 0.0),
-        (0.5, 0.2),
-        (1.0, 0.0),
-        (1.0, 0.2),
-        (5.0, 0.0),
-        (5.0, 0.2),
-    ]
-    .iter()
-    .map(|&(a, b)| {
-        let mut c = cfg;
-        c.wheelset = WheelsetParams::paper_case(a, b);
-        c
-    })
-    .collect();
+    // the six cases on one thread and on the free cores (the library's parallel map)
+    let cores = parallel::free_cores();
     let all = |threads: usize| {
-        let chunks: Vec<&[Config]> = cases.chunks(cases.len().div_ceil(threads)).collect();
-        std::thread::scope(|sc| {
-            let hs: Vec<_> = chunks
-                .iter()
-                .map(|ch| {
-                    sc.spawn(move || {
-                        for c in ch.iter() {
-                            let hq = analyse(&c.wheelset).unwrap();
-                            hopf_wheelset::continuation::continued_branch(c, &hq).unwrap();
-                        }
-                    })
-                })
-                .collect();
-            for hd in hs {
-                hd.join().unwrap();
-            }
+        parallel::map(&cases, threads, |c| {
+            let hq = analyse(&c.wheelset).unwrap();
+            hopf_wheelset::continuation::continued_branch(c, &hq).unwrap()
         })
     };
     let (_, seq) = time(reps.min(5), || all(1));
@@ -235,54 +218,90 @@ fn main() {
     let _ = State::zeros();
 }
 
+/// Largest relative errors (amplitudes, period) of the points of `b` at V ≥ 1.05 V0 against
+/// the same orbits re-solved by Newton shooting at 1600 steps per period (nearer onset the
+/// amplitude at a fixed speed is ill-conditioned; the tests check that range at fixed ε).
+fn branch_error(c: &Config, b: &hopf_wheelset::continuation::ContinuationBranch) -> (f64, f64) {
+    let mut tight = *c;
+    tight.branch.steps_per_period = 1600;
+    let h = &b.hopf;
+    let rel = |a: f64, b: f64| ((a - b) / b).abs();
+    let (mut ea, mut et) = (0.0f64, 0.0f64);
+    for pt in b
+        .points
+        .iter()
+        .filter(|p| p.speed >= 1.05 * h.critical_speed)
+    {
+        let s = State::from_row_slice(&pt.initial_state);
+        let o = orbit::solve_orbit(&tight, h, pt.gamma, pt.speed, &s, pt.period, 0).unwrap();
+        ea = ea
+            .max(rel(pt.lateral_amplitude, o.lateral_amplitude))
+            .max(rel(pt.yaw_amplitude, o.yaw_amplitude));
+        et = et.max(rel(pt.period, o.period));
+    }
+    (ea, et)
+}
+
 /// How each cost grows with its work, and the accuracy bought: continuation against steps per
-/// period (errors against a 1600-step reference), orbit samples, simulated duration.
+/// period (the tolerance) and against the number of points, orbit samples, simulated duration.
 fn cost_curves(cfg: &Config, quick: bool) {
     let reps = if quick { 1 } else { 5 };
-    let p = &cfg.wheelset;
-    let h = analyse(p).unwrap();
-    let speeds = [4.0, 6.0, 8.0];
-    let reference = {
-        let mut c = *cfg;
-        c.branch.steps_per_period = 1600;
-        let b = hopf_wheelset::continuation::continued_branch(&c, &h).unwrap();
-        speeds
-            .map(|v| hopf_wheelset::continuation::orbits_at_speed(&c, &b, v, 0).unwrap()[0].clone())
+    // the case with the largest errors (p3 = 0.2 p1: the period depends on the resolution)
+    let base = Config {
+        wheelset: WheelsetParams::paper_case(1.0, 0.2),
+        ..*cfg
     };
+    let h = analyse(&base.wheelset).unwrap();
     println!();
     println!(
-        "{:<34} {:>12} {:>8} {:>14} {:>14}",
-        "continuation vs steps per period", "median", "ratio", "max rel err T", "max rel err amp"
+        "{:<34} {:>12} {:>8} {:>8} {:>14} {:>14}",
+        "continuation (h3=h1, p3=0.2p1)",
+        "median",
+        "ratio",
+        "points",
+        "max rel err T",
+        "max rel err amp"
     );
     let mut prev = None;
-    for n in [100usize, 200, 400, 800] {
-        let mut c = *cfg;
-        c.branch.steps_per_period = n;
-        let (_, t) = time(reps, || {
-            hopf_wheelset::continuation::continued_branch(&c, &h).unwrap()
-        });
-        let b = hopf_wheelset::continuation::continued_branch(&c, &h).unwrap();
-        let (mut et, mut ea) = (0.0f64, 0.0f64);
-        for (k, v) in speeds.iter().enumerate() {
-            let o = &hopf_wheelset::continuation::orbits_at_speed(&c, &b, *v, 0).unwrap()[0];
-            et = et.max(((o.period - reference[k].period) / reference[k].period).abs());
-            ea = ea.max(
-                ((o.lateral_amplitude - reference[k].lateral_amplitude)
-                    / reference[k].lateral_amplitude)
-                    .abs(),
-            );
+    let mut rows: Vec<(String, Config)> = [50usize, 100, 200, 400]
+        .iter()
+        .map(|&n| {
+            let mut c = base;
+            c.branch.continuation_steps_per_period = n;
+            (format!("  {n} steps per period"), c)
+        })
+        .collect();
+    rows.push((String::new(), base));
+    for step in [0.02, 0.005, 0.00125] {
+        let mut c = base;
+        c.branch.continuation_step = step;
+        rows.push((format!("  continuation_step {step}"), c));
+    }
+    for (label, c) in &rows {
+        if label.is_empty() {
+            prev = None;
+            println!("{:<34}", "  denser branches (100 steps)");
+            continue;
         }
+        let (_, t) = time(reps, || {
+            hopf_wheelset::continuation::continued_branch(c, &h).unwrap()
+        });
+        let b = hopf_wheelset::continuation::continued_branch(c, &h).unwrap();
+        let (ea, et) = branch_error(c, &b);
         let ratio = prev.map(|p: Duration| t.as_secs_f64() / p.as_secs_f64());
         println!(
-            "{:<34} {:>12} {:>8} {:>14.2e} {:>14.2e}",
-            format!("  {n} steps"),
+            "{:<34} {:>12} {:>8} {:>8} {:>14.2e} {:>14.2e}",
+            label,
             fmt(t),
             ratio.map(|r| format!("{r:.2}")).unwrap_or_default(),
+            b.points.len(),
             et,
             ea
         );
         prev = Some(t);
     }
+    let cfg = &base;
+    let h = analyse(&cfg.wheelset).unwrap();
     let b = hopf_wheelset::continuation::continued_branch(cfg, &h).unwrap();
     println!(
         "{:<34} {:>12} {:>8}",

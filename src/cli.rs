@@ -86,6 +86,21 @@ enum Command {
         #[arg(long)]
         data: bool,
     },
+    /// Several cases at once (default: the paper's six), on the free cores: the Hopf point and
+    /// the continued branch of each, one summary row per case (`--json`: the full branches).
+    Cases {
+        /// ROS 2 parameter files, one case each (default: the paper's six cases, eq. 77).
+        files: Vec<PathBuf>,
+        /// Override one parameter in every case, `name=value` (repeatable).
+        #[arg(short = 'p', value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        /// Threads (0: every free core).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// JSON on stdout: per case its label, Hopf point, continued branch and solver time.
+        #[arg(long)]
+        json: bool,
+    },
     /// Print the parameters (names, units, values, meanings) after --params and -p.
     Params {
         #[command(flatten)]
@@ -217,6 +232,12 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
+        Command::Cases {
+            files,
+            set,
+            threads,
+            json,
+        } => run_cases(&files, &set, threads, json),
         Command::Orbit {
             common: c,
             speed,
@@ -354,6 +375,101 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
+    }
+}
+
+/// The `cases` command: every case's Hopf point and continued branch, in parallel.
+fn run_cases(files: &[PathBuf], sets: &[String], threads: usize, json: bool) -> Result<(), String> {
+    let cases: Vec<figures::Case> = if files.is_empty() {
+        figures::paper_cases(&load_config(None, sets)?)
+    } else {
+        files
+            .iter()
+            .map(|f| {
+                Ok(figures::Case {
+                    label: f.display().to_string(),
+                    config: load_config(Some(f), sets)?,
+                })
+            })
+            .collect::<Result<_, String>>()?
+    };
+    let start = std::time::Instant::now();
+    let results = crate::parallel::map(&cases, threads, |case| {
+        let t = std::time::Instant::now();
+        let h = hopf::analyse(&case.config.wheelset).map_err(|e| e.to_string())?;
+        let b = continuation::continued_branch(&case.config, &h)?;
+        Ok::<_, String>((b, t.elapsed().as_secs_f64()))
+    });
+    let wall = start.elapsed().as_secs_f64();
+    if json {
+        let v: Vec<serde_json::Value> = cases
+            .iter()
+            .zip(&results)
+            .map(|(c, r)| match r {
+                Ok((b, secs)) => serde_json::json!({
+                    "label": c.label, "hopf": b.hopf, "branch": b, "solver_time_s": secs
+                }),
+                Err(e) => serde_json::json!({"label": c.label, "error": e}),
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
+        );
+    } else {
+        println!(
+            "{:<28} {:>10} {:>8} {:>6} {:>7} {:>10} {:>7} {:>8} {:>9}",
+            "case",
+            "V0 (m/s)",
+            "T0 (s)",
+            "points",
+            "V/V0",
+            "max|z|",
+            "stable",
+            "special",
+            "time (ms)"
+        );
+        for (c, r) in cases.iter().zip(&results) {
+            match r {
+                Ok((b, secs)) => {
+                    let last = b.points.last();
+                    println!(
+                        "{:<28} {:>10.6} {:>8.4} {:>6} {:>7.4} {:>10.6} {:>7} {:>8} {:>9.1}",
+                        c.label,
+                        b.hopf.critical_speed,
+                        b.hopf.period0,
+                        b.points.len(),
+                        last.map_or(f64::NAN, |p| p.speed / b.hopf.critical_speed),
+                        last.map_or(f64::NAN, |p| p.lateral_amplitude),
+                        if b.points.iter().all(|p| p.stable) {
+                            "all"
+                        } else {
+                            "not all"
+                        },
+                        b.special_points.len(),
+                        secs * 1e3
+                    );
+                }
+                Err(e) => println!("{:<28} error: {e}", c.label),
+            }
+        }
+        let cpu: f64 = results.iter().flatten().map(|(_, s)| s).sum();
+        println!(
+            "{} cases in {:.1} ms on {} thread(s) ({:.1} ms of solver time in all)",
+            cases.len(),
+            wall * 1e3,
+            if threads == 0 {
+                crate::parallel::free_cores()
+            } else {
+                threads
+            }
+            .min(cases.len()),
+            cpu * 1e3
+        );
+    }
+    match results.iter().find_map(|r| r.as_ref().err()) {
+        Some(e) => Err(e.clone()),
+        None => Ok(()),
     }
 }
 

@@ -110,10 +110,17 @@ pub fn compute(cases: &[Case]) -> Result<Vec<Figure>, String> {
     let mut f7m = Vec::new();
     let mut floq = Vec::new();
     let mut branches = Vec::new();
-    for case in cases {
+    // the cases are independent: computed on the free cores, then drawn in order
+    let computed = crate::parallel::map(cases, 0, |case| {
         let c = &case.config;
         let h = analyse(&c.wheelset).map_err(|e| format!("{}: {e}", case.label))?;
         let w = weber::sweep(&c.wheelset, &h, &c.branch, |_| {})?;
+        let cb = continued_branch(c, &h)?;
+        Ok::<_, String>((h, w, cb))
+    });
+    for (case, r) in cases.iter().zip(computed) {
+        let c = &case.config;
+        let (h, w, cb) = r?;
         f1.push(line(
             &case.label,
             w.points
@@ -125,7 +132,6 @@ pub fn compute(cases: &[Case]) -> Result<Vec<Figure>, String> {
             &case.label,
             w.points.iter().map(|p| (p.epsilon, p.period)).collect(),
         ));
-        let cb = continued_branch(c, &h)?;
         if c.wheelset.p3 == 0.0 || cases.len() == 1 {
             f7ft.push(line(
                 &case.label,

@@ -13,7 +13,10 @@
 //! - [`ode`]: the stiff integrator (Radau IIA, order 5) used everywhere;
 //! - [`weber`]: Weber's algorithm, eqs. (30)–(45);
 //! - [`orbit`]: orbits, their amplitudes and the orbit at a requested forward speed;
-//! - [`simulate`]: direct simulation (time series).
+//! - [`continuation`]: the branch past Weber's reach (Newton shooting, pseudo-arclength) with
+//!   Floquet multipliers, folds and other special points;
+//! - [`simulate`]: direct simulation (time series);
+//! - [`parallel`]: independent cases on the free cores.
 
 // Index loops mirror the paper's subscripts in the matrix code; iterator rewrites read worse.
 #![allow(clippy::needless_range_loop)]
@@ -26,6 +29,7 @@ pub mod hopf;
 pub mod model;
 pub mod ode;
 pub mod orbit;
+pub mod parallel;
 pub mod params_file;
 pub mod plot;
 #[cfg(feature = "ros")]

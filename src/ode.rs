@@ -15,7 +15,6 @@ use crate::model::{Mat4, State, WheelsetParams};
 use nalgebra::SMatrix;
 use std::fmt;
 
-type M12 = SMatrix<f64, 12, 12>;
 /// `[∂x/∂x0 | ∂x/∂p]`: the derivative of the discrete flow with respect to the initial state
 /// and the parameter.
 pub type Sensitivity = SMatrix<f64, 4, 5>;
@@ -222,27 +221,78 @@ fn stage_sensitivity<S: System>(sys: &S, x: &State, z: &[State; 3], h: f64) -> O
         sys.f_param(&xs[1]),
         sys.f_param(&xs[2]),
     ];
-    let k = M12::from_fn(|i, j| {
-        let (r, c) = (i / 4, j / 4);
-        let id = if i == j { 1.0 } else { 0.0 };
-        id - h * A[r][c] * js[c][(i % 4, j % 4)]
-    });
-    let rhs = SMatrix::<f64, 12, 5>::from_fn(|i, j| {
-        let r = i / 4;
-        if j < 4 {
-            (0..3).map(|c| h * A[r][c] * js[c][(i % 4, j)]).sum()
-        } else {
-            (0..3).map(|c| h * A[r][c] * fp[c][i % 4]).sum()
+    let mut k = [[0.0f64; 12]; 12];
+    let mut rhs = [[0.0f64; 5]; 12];
+    for i in 0..12 {
+        let (r, a) = (i / 4, i % 4);
+        for c in 0..3 {
+            let w = h * A[r][c];
+            for b in 0..4 {
+                k[i][4 * c + b] = -w * js[c][(a, b)];
+                rhs[i][b] += w * js[c][(a, b)];
+            }
+            rhs[i][4] += w * fp[c][a];
         }
-    });
-    let dz = k.lu().solve(&rhs)?;
+        k[i][i] += 1.0;
+    }
+    if !gauss_solve(&mut k, &mut rhs) {
+        return None;
+    }
     let mut d = identity_sensitivity();
     for i in 0..4 {
         for j in 0..5 {
-            d[(i, j)] += dz[(8 + i, j)];
+            d[(i, j)] += rhs[8 + i][j];
         }
     }
     Some(d)
+}
+
+/// Solves `a x = b` in place (`b` becomes `x`) by Gaussian elimination with partial pivoting
+/// on plain arrays: for the small fixed systems of every step this is several times faster
+/// than a general LU that is factored once and used once. `false` if `a` is singular.
+fn gauss_solve<const N: usize, const M: usize>(
+    a: &mut [[f64; N]; N],
+    b: &mut [[f64; M]; N],
+) -> bool {
+    for col in 0..N {
+        let mut piv = col;
+        for r in col + 1..N {
+            if a[r][col].abs() > a[piv][col].abs() {
+                piv = r;
+            }
+        }
+        if a[piv][col] == 0.0 || !a[piv][col].is_finite() {
+            return false;
+        }
+        a.swap(col, piv);
+        b.swap(col, piv);
+        let (top, rest) = a.split_at_mut(col + 1);
+        let (btop, brest) = b.split_at_mut(col + 1);
+        let (prow, bp) = (&top[col], &btop[col]);
+        let inv = 1.0 / prow[col];
+        for (row, brow) in rest.iter_mut().zip(brest.iter_mut()) {
+            let l = row[col] * inv;
+            if l != 0.0 {
+                for j in col + 1..N {
+                    row[j] -= l * prow[j];
+                }
+                for j in 0..M {
+                    brow[j] -= l * bp[j];
+                }
+            }
+        }
+    }
+    for i in (0..N).rev() {
+        let inv = 1.0 / a[i][i];
+        for j in 0..M {
+            let mut s = b[i][j];
+            for c in i + 1..N {
+                s -= a[i][c] * b[c][j];
+            }
+            b[i][j] = s * inv;
+        }
+    }
+    true
 }
 
 /// Hairer & Wanner's transformation of the Radau IIA stage system (RADAU5): with
@@ -282,8 +332,12 @@ mod radau5 {
             -0.596_039_204_828_224_9,
         ],
     ];
-    /// `(γ, α, β)` of the eigenvalues of `A⁻¹`.
+    /// `(γ, α, β)` of the eigenvalues of `A⁻¹` (computed once).
     pub fn eigen() -> (f64, f64, f64) {
+        static E: std::sync::LazyLock<(f64, f64, f64)> = std::sync::LazyLock::new(compute);
+        *E
+    }
+    fn compute() -> (f64, f64, f64) {
         let c81 = 81f64.cbrt();
         let c9 = 9f64.cbrt();
         let u1 = (6.0 + c81 - c9) / 30.0;
@@ -291,6 +345,84 @@ mod radau5 {
         let beta = (c81 + c9) * 3f64.sqrt() / 60.0;
         let cno = alph * alph + beta * beta;
         (1.0 / u1, alph / cno, beta / cno)
+    }
+}
+
+/// Scalars of the 4×4 stage systems (real, and complex for RADAU5's conjugate pair).
+trait Scalar:
+    Copy + std::ops::Sub<Output = Self> + std::ops::Mul<Output = Self> + std::ops::Div<Output = Self>
+{
+    /// Size for pivoting (`|re| + |im|` for complex numbers, as LAPACK's `cabs1`).
+    fn mag(self) -> f64;
+}
+
+impl Scalar for f64 {
+    #[inline]
+    fn mag(self) -> f64 {
+        self.abs()
+    }
+}
+
+impl Scalar for num_complex::Complex64 {
+    #[inline]
+    fn mag(self) -> f64 {
+        self.re.abs() + self.im.abs()
+    }
+}
+
+/// LU factors of a 4×4 matrix with partial pivoting (unit lower triangle below the diagonal),
+/// on plain arrays: factored once per step and used by every stage Newton iteration.
+struct Lu4<T> {
+    lu: [[T; 4]; 4],
+    perm: [usize; 4],
+}
+
+impl<T: Scalar> Lu4<T> {
+    /// `None` if the matrix is singular (or not finite).
+    #[inline]
+    fn new(mut a: [[T; 4]; 4]) -> Option<Self> {
+        let mut perm = [0, 1, 2, 3];
+        for col in 0..4 {
+            let mut piv = col;
+            for r in col + 1..4 {
+                if a[r][col].mag() > a[piv][col].mag() {
+                    piv = r;
+                }
+            }
+            let m = a[piv][col].mag();
+            if m == 0.0 || !m.is_finite() {
+                return None;
+            }
+            a.swap(col, piv);
+            perm.swap(col, piv);
+            for r in col + 1..4 {
+                let l = a[r][col] / a[col][col];
+                a[r][col] = l;
+                for c in col + 1..4 {
+                    a[r][c] = a[r][c] - l * a[col][c];
+                }
+            }
+        }
+        Some(Self { lu: a, perm })
+    }
+
+    /// The solution of `A x = b`.
+    #[inline]
+    fn solve(&self, b: [T; 4]) -> [T; 4] {
+        let a = &self.lu;
+        let mut x: [T; 4] = std::array::from_fn(|i| b[self.perm[i]]);
+        for i in 1..4 {
+            for c in 0..i {
+                x[i] = x[i] - a[i][c] * x[c];
+            }
+        }
+        for i in (0..4).rev() {
+            for c in i + 1..4 {
+                x[i] = x[i] - a[i][c] * x[c];
+            }
+            x[i] = x[i] / a[i][i];
+        }
+        x
     }
 }
 
@@ -309,16 +441,18 @@ fn try_step<S: System>(
     let (g, al, be) = radau5::eigen();
     let (fac1, alphn, betan) = (g / h, al / h, be / h);
     let j = sys.jac(x);
-    let e1 = (Mat4::identity() * fac1 - j).lu();
-    let e2 = nalgebra::Matrix4::<Cx>::from_fn(|r, c| {
-        let d = if r == c {
-            Cx::new(alphn, betan)
-        } else {
-            Cx::new(0.0, 0.0)
-        };
-        d - Cx::new(j[(r, c)], 0.0)
-    })
-    .lu();
+    let mut m1 = [[0.0f64; 4]; 4];
+    let mut m2 = [[Cx::new(0.0, 0.0); 4]; 4];
+    for r in 0..4 {
+        for c in 0..4 {
+            m1[r][c] = -j[(r, c)];
+            m2[r][c] = Cx::new(-j[(r, c)], 0.0);
+        }
+        m1[r][r] += fac1;
+        m2[r][r] += Cx::new(alphn, betan);
+    }
+    let e1 = Lu4::new(m1)?;
+    let e2 = Lu4::new(m2)?;
     stats.lu += 1;
     let f0 = sys.f(x);
     stats.f_evals += 1;
@@ -350,9 +484,8 @@ fn try_step<S: System>(
             r2[k] = t2 - alphn * w[1][k] + betan * w[2][k];
             r3[k] = t3 - betan * w[1][k] - alphn * w[2][k];
         }
-        let d1 = e1.solve(&r1)?;
-        let rc = nalgebra::Vector4::<Cx>::from_fn(|k, _| Cx::new(r2[k], r3[k]));
-        let dc = e2.solve(&rc)?;
+        let d1 = State::from(e1.solve([r1[0], r1[1], r1[2], r1[3]]));
+        let dc = e2.solve(std::array::from_fn(|k| Cx::new(r2[k], r3[k])));
         let d2 = State::from_fn(|k, _| dc[k].re);
         let d3 = State::from_fn(|k, _| dc[k].im);
         w[0] += d1;

@@ -405,8 +405,9 @@ pub fn solve_epsilon(
         }
         if last_du.is_finite() && last_du > 0.0 {
             let r = dn / last_du;
-            if r < 1.0 || rate.is_nan() {
-                // reported: the last contracting ratio (growth at the round-off floor is noise)
+            // reported: the last contracting ratio of updates well above the round-off floor
+            // (near it the ratio of two updates is noise: at 1e-11 round-off of 1e-13 is 1 %)
+            if rate.is_nan() || (r < 1.0 && dn >= 1e3 * floor) {
                 rate = r;
             }
             let growing = r >= 1.0;

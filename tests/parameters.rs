@@ -337,3 +337,42 @@ fn a_sweep_or_simulation_that_blows_up_stops_with_a_clear_status() {
     assert!(err.contains("initial-value problem (45) failed"), "{err}");
     assert!(!err.contains("panicked"));
 }
+
+#[test]
+fn cases_run_in_parallel_and_equal_the_single_case_branch() {
+    // Two files on two threads: each case's continued branch is bit-identical to
+    // `branch --method continuation` for the same file (the parallel map only schedules).
+    let files = [
+        "params/paper_h3-5h1_p3-0.2p1.yaml",
+        "params/paper_h3-0.5h1_p3-0p1.yaml",
+    ];
+    let (code, out, err) = cli(&["cases", files[0], files[1], "--threads", "2", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let arr = v.as_array().unwrap();
+    assert_eq!(arr.len(), 2);
+    for (case, file) in arr.iter().zip(files) {
+        assert_eq!(case["label"], file);
+        assert!(case["solver_time_s"].as_f64().unwrap() > 0.0);
+        let (code, single, err) = cli(&[
+            "branch",
+            "--params",
+            file,
+            "--method",
+            "continuation",
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let single: serde_json::Value = serde_json::from_str(&single).unwrap();
+        assert_eq!(case["branch"], single, "{file}");
+    }
+    // the default: the paper's six cases, one row each, all reaching V/V0 = 3 or max|z| = 5
+    let (code, out, err) = cli(&["cases"]);
+    assert_eq!(code, 0, "{err}");
+    let rows: Vec<&str> = out.lines().filter(|l| l.starts_with("h3 = ")).collect();
+    assert_eq!(rows.len(), 6, "{out}");
+    // a bad case is refused before anything runs, naming the parameter
+    let (code, out, err) = cli(&["cases", files[0], "-p", "mass=-1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("`mass`") && out.is_empty(), "{err}");
+}
