@@ -115,7 +115,11 @@ pub fn compute(cases: &[Case]) -> Result<Vec<Figure>, String> {
         let c = &case.config;
         let h = analyse(&c.wheelset).map_err(|e| format!("{}: {e}", case.label))?;
         let w = weber::sweep(&c.wheelset, &h, &c.branch, |_| {})?;
-        let cb = continued_branch(c, &h)?;
+        // drawn curves want points closer than accuracy needs: at most a quarter of the
+        // default step (about 75 instead of 30 orbits per branch)
+        let mut dense = *c;
+        dense.branch.continuation_step = c.branch.continuation_step.min(0.005);
+        let cb = continued_branch(&dense, &h)?;
         Ok::<_, String>((h, w, cb))
     });
     for (case, r) in cases.iter().zip(computed) {
