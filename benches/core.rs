@@ -12,15 +12,7 @@ use hopf_wheelset::{orbit, parallel, simulate, weber};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-/// The paper's six cases (eq. 77): `(h3/h1, p3/p1)`.
-const CASES: [(f64, f64); 6] = [
-    (0.5, 0.0),
-    (0.5, 0.2),
-    (1.0, 0.0),
-    (1.0, 0.2),
-    (5.0, 0.0),
-    (5.0, 0.2),
-];
+const CASES: [(f64, f64); 6] = WheelsetParams::PAPER_CASES;
 
 /// Minimum and median of `reps` timings of `f`.
 fn time<T>(reps: usize, mut f: impl FnMut() -> T) -> (Duration, Duration) {

@@ -77,17 +77,15 @@ pub struct Case {
 /// The paper's six cases (eq. 77) on top of `base` (its settings and vehicle).
 pub fn paper_cases(base: &Config) -> Vec<Case> {
     let mut v = Vec::new();
-    for h3r in [0.5, 1.0, 5.0] {
-        for p3r in [0.0, 0.2] {
-            let mut c = *base;
-            let p = WheelsetParams::paper_case(h3r, p3r);
-            c.wheelset.h3 = p.h3 * base.wheelset.h1 / p.h1;
-            c.wheelset.p3 = p3r * base.wheelset.p1;
-            v.push(Case {
-                label: format!("h3 = {h3r} h1, p3 = {p3r} p1"),
-                config: c,
-            });
-        }
+    for (h3r, p3r) in WheelsetParams::PAPER_CASES {
+        let mut c = *base;
+        let p = WheelsetParams::paper_case(h3r, p3r);
+        c.wheelset.h3 = p.h3 * base.wheelset.h1 / p.h1;
+        c.wheelset.p3 = p3r * base.wheelset.p1;
+        v.push(Case {
+            label: format!("h3 = {h3r} h1, p3 = {p3r} p1"),
+            config: c,
+        });
     }
     v
 }

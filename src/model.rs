@@ -85,6 +85,16 @@ impl WheelsetParams {
         }
     }
 
+    /// The paper's six cases (eq. 77) as `(h3/h1, p3/p1)`, in the order of its figures.
+    pub const PAPER_CASES: [(f64, f64); 6] = [
+        (0.5, 0.0),
+        (0.5, 0.2),
+        (1.0, 0.0),
+        (1.0, 0.2),
+        (5.0, 0.0),
+        (5.0, 0.2),
+    ];
+
     /// One of the paper's six cases (eq. 77): `h3 = h3_ratio·h1`, `p3 = p3_ratio·p1`.
     pub fn paper_case(h3_ratio: f64, p3_ratio: f64) -> Self {
         let mut p = Self::paper();

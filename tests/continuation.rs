@@ -11,14 +11,7 @@ use hopf_wheelset::ode::{self, Stats, Wheelset};
 use hopf_wheelset::simulate::simulate_from;
 use hopf_wheelset::weber;
 
-const CASES: [(f64, f64); 6] = [
-    (0.5, 0.0),
-    (0.5, 0.2),
-    (1.0, 0.0),
-    (1.0, 0.2),
-    (5.0, 0.0),
-    (5.0, 0.2),
-];
+const CASES: [(f64, f64); 6] = WheelsetParams::PAPER_CASES;
 
 /// The branch of a paper case at the *tight* discretisation (the continuation at the same
 /// 400 steps per period as Weber's sweep): these tests check the mathematics of the continuous

@@ -8,14 +8,7 @@ use hopf_wheelset::ode::{self, Stats, Wheelset};
 use hopf_wheelset::weber::{self, Branch, Failure};
 use nalgebra::SMatrix;
 
-const CASES: [(f64, f64); 6] = [
-    (0.5, 0.0),
-    (0.5, 0.2),
-    (1.0, 0.0),
-    (1.0, 0.2),
-    (5.0, 0.0),
-    (5.0, 0.2),
-];
+const CASES: [(f64, f64); 6] = WheelsetParams::PAPER_CASES;
 
 fn branch(h3r: f64, p3r: f64, settings: &BranchSettings) -> (WheelsetParams, HopfPoint, Branch) {
     let p = WheelsetParams::paper_case(h3r, p3r);
