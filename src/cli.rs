@@ -647,14 +647,14 @@ fn hopf_csv(h: &HopfPoint) -> String {
     )
 }
 
-const CSV_HEADER: &str = "epsilon,mu,gamma,gamma_ratio,speed,period,lateral_amplitude,lateral_velocity_amplitude,yaw_amplitude,yaw_rate_amplitude,iterations,converged,residual,contraction_rate\n";
+const CSV_HEADER: &str = "epsilon,mu,gamma,gamma_ratio,speed,period,lateral_amplitude,lateral_velocity_amplitude,yaw_amplitude,yaw_rate_amplitude,iterations,converged,residual,contraction_rate,floquet_multiplier_re,floquet_multiplier_im,stable\n";
 
 /// CSV of branch points with the JSON keys as the header.
 pub fn branch_csv(points: &[BranchPoint]) -> String {
     let mut s = CSV_HEADER.to_string();
     for p in points {
         s += &format!(
-            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{:e},{:e}\n",
+            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{:e},{:e},{:e},{:e},{}\n",
             p.epsilon,
             p.mu,
             p.gamma,
@@ -668,7 +668,10 @@ pub fn branch_csv(points: &[BranchPoint]) -> String {
             p.iterations,
             p.converged,
             p.residual,
-            p.contraction_rate
+            p.contraction_rate,
+            p.floquet_multiplier.re,
+            p.floquet_multiplier.im,
+            p.stable
         );
     }
     s
@@ -689,7 +692,7 @@ fn branch_table(b: &Branch) -> String {
         }
     );
     s += &format!(
-        "{:>8} {:>12} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>10} {:>5} {:>6} {:>9}\n",
+        "{:>8} {:>12} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>10} {:>5} {:>6} {:>9} {:>12} {:>6}\n",
         "eps",
         "mu 1/s",
         "G/G0",
@@ -701,14 +704,16 @@ fn branch_table(b: &Branch) -> String {
         "max|dth|",
         "iter",
         "rate",
-        "resid"
+        "resid",
+        "|multiplier|",
+        "stable"
     );
     for p in &b.points {
         s += &format!(
-            "{:>8.4} {:>12.4} {:>9.6} {:>9.5} {:>9.5} {:>10.4e} {:>10.4e} {:>10.4e} {:>10.4e} {:>5} {:>6.3} {:>9.1e}\n",
+            "{:>8.4} {:>12.4} {:>9.6} {:>9.5} {:>9.5} {:>10.4e} {:>10.4e} {:>10.4e} {:>10.4e} {:>5} {:>6.3} {:>9.1e} {:>12.9} {:>6}\n",
             p.epsilon, p.mu, p.gamma_ratio, p.speed, p.period, p.lateral_amplitude,
             p.lateral_velocity_amplitude, p.yaw_amplitude, p.yaw_rate_amplitude, p.iterations,
-            p.contraction_rate, p.residual
+            p.contraction_rate, p.residual, p.floquet_multiplier.norm(), p.stable
         );
     }
     if let Some(stop) = &b.stopped {

@@ -70,7 +70,7 @@ pub struct ContinuationPoint {
     pub residual: f64,
     /// The non-trivial Floquet multiplier of largest modulus: a number if real, else
     /// `{"re", "im"}` in JSON.
-    #[serde(serialize_with = "serialize_multiplier")]
+    #[serde(serialize_with = "crate::hopf::serialize_multiplier")]
     pub floquet_multiplier: C64,
     /// All four multipliers, the trivial one (≈ 1) first.
     #[serde(serialize_with = "crate::hopf::serialize_complex4")]
@@ -83,14 +83,6 @@ pub struct ContinuationPoint {
     pub step: f64,
     /// `dΓ/ds` component of the unit tangent (scaled): its sign change marks a fold.
     pub tangent_gamma: f64,
-}
-
-fn serialize_multiplier<S: serde::Serializer>(z: &C64, s: S) -> Result<S::Ok, S::Error> {
-    if z.im == 0.0 {
-        s.serialize_f64(z.re)
-    } else {
-        crate::hopf::serialize_complex(z, s)
-    }
 }
 
 /// Kind of a special point of the periodic branch.

@@ -37,6 +37,15 @@ pub fn serialize_complex<S: Serializer>(z: &C64, s: S) -> Result<S::Ok, S::Error
     st.end()
 }
 
+/// A Floquet multiplier: a real one as a plain number, a complex one as `{"re": …, "im": …}`.
+pub fn serialize_multiplier<S: Serializer>(z: &C64, s: S) -> Result<S::Ok, S::Error> {
+    if z.im == 0.0 {
+        s.serialize_f64(z.re)
+    } else {
+        serialize_complex(z, s)
+    }
+}
+
 /// Four complex numbers as a JSON array of `{"re": …, "im": …}`.
 pub fn serialize_complex4<S: Serializer>(z: &[C64; 4], s: S) -> Result<S::Ok, S::Error> {
     use serde::ser::SerializeSeq;

@@ -223,6 +223,32 @@ pub fn sample_period(
     Ok((x, ex.amplitudes(&sys, stats)?, states))
 }
 
+/// Amplitudes and the four Floquet multipliers (trivial first) of the orbit from `s` with
+/// period `period` (s) at `gamma` (s⁻¹), from one variational integration with the settings'
+/// `steps_per_period`.
+pub fn amplitudes_and_multipliers(
+    params: &WheelsetParams,
+    gamma: f64,
+    s: &State,
+    period: f64,
+    settings: &crate::config::BranchSettings,
+    stats: &mut Stats,
+) -> Result<(Amplitudes, [num_complex::Complex64; 4]), OdeError> {
+    let sys = Wheelset { params, gamma };
+    let mut ex = Extrema::default();
+    ex.start(&sys, s);
+    let (_, d) = ode::integrate_sensitivity_observed(
+        &sys,
+        s,
+        period,
+        settings.steps_per_period,
+        stats,
+        |a, b, h| ex.step(&sys, a, b, h),
+    )?;
+    let phi: crate::model::Mat4 = d.fixed_view::<4, 4>(0, 0).into_owned();
+    Ok((ex.amplitudes(&sys, stats)?, floquet_multipliers(&phi)))
+}
+
 /// `samples` equally spaced states over one period starting at `s` (the last sample is at
 /// `T·(samples−1)/samples`), each computed with `substeps` Radau steps between samples.
 pub fn orbit_samples(

@@ -168,6 +168,15 @@ pub struct BranchPoint {
     pub residual: f64,
     /// Observed contraction rate of the chord iteration (ratio of successive updates).
     pub contraction_rate: f64,
+    /// The non-trivial Floquet multiplier of largest modulus (dimensionless; a real one is
+    /// written as a number in JSON, a complex one as `{"re", "im"}`).
+    #[serde(serialize_with = "crate::hopf::serialize_multiplier")]
+    pub floquet_multiplier: num_complex::Complex64,
+    /// All four Floquet multipliers, the trivial one (= 1) first.
+    #[serde(serialize_with = "crate::hopf::serialize_complex4")]
+    pub multipliers: [num_complex::Complex64; 4],
+    /// Orbitally stable: every non-trivial multiplier inside the unit circle.
+    pub stable: bool,
     /// Initial state `s` of the orbit (`z, ż, θ, θ̇`).
     pub initial_state: [f64; 4],
     /// `w, η, P` of (37).
@@ -347,17 +356,15 @@ pub fn solve_epsilon(
         let floor = tol.max(UPDATE_FLOOR);
         let at_noise_floor = last_growth && last_du <= 1e3 * floor;
         if res <= tol && it > 0 && (last_du <= floor || at_noise_floor) {
-            let (_, amps, _) = orbit::sample_period(
-                params,
-                gamma,
-                &s,
-                period,
-                settings.steps_per_period,
-                false,
-                stats,
-            )
-            .map_err(|er| fail(Failure::Integration(er.to_string()), it, rate, res))?;
-            return Ok(make_point(params, hopf, e, &u, &s, amps, it, res, rate));
+            // one more integration, with the monodromy, gives amplitudes and stability
+            let (amps, multipliers) =
+                orbit::amplitudes_and_multipliers(params, gamma, &s, period, settings, stats)
+                    .map_err(|er| fail(Failure::Integration(er.to_string()), it, rate, res))?;
+            let mut pt = make_point(params, hopf, e, &u, &s, amps, it, res, rate);
+            pt.floquet_multiplier = multipliers[1];
+            pt.multipliers = multipliers;
+            pt.stable = multipliers[1..].iter().all(|m| m.norm() < 1.0);
+            return Ok(pt);
         }
         if it == settings.weber_max_iterations {
             return Err(fail(Failure::MaxIterations, it, rate, res));
@@ -462,6 +469,9 @@ fn make_point(
         converged: true,
         residual,
         contraction_rate: rate,
+        floquet_multiplier: num_complex::Complex64::new(f64::NAN, 0.0),
+        multipliers: [num_complex::Complex64::new(f64::NAN, 0.0); 4],
+        stable: false,
         initial_state: [s[0], s[1], s[2], s[3]],
         w: [u[0], u[1], u[2], u[3]],
         eta: u[4],

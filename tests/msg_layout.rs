@@ -405,24 +405,6 @@ fn rust_messages_match_the_msg_files_field_for_field() {
 }
 
 #[test]
-fn stability_constants_match_the_msg_files() {
-    let defs = definitions();
-    let want = [
-        ("STABILITY_UNKNOWN", m::STABILITY_UNKNOWN),
-        ("STABILITY_STABLE", m::STABILITY_STABLE),
-        ("STABILITY_UNSTABLE", m::STABILITY_UNSTABLE),
-    ];
-    for msg in ["BranchPoint"] {
-        let c = &defs[msg].constants;
-        assert_eq!(c.len(), want.len(), "{msg}");
-        for ((ty, name, value), (wn, wv)) in c.iter().zip(want) {
-            assert_eq!((ty.as_str(), name.as_str()), ("int8", wn), "{msg}");
-            assert_eq!(value.parse::<i8>().unwrap(), wv, "{msg}.{name}");
-        }
-    }
-}
-
-#[test]
 fn the_recorder_sees_a_moved_or_retyped_field() {
     // guard against a recorder that would accept anything
     #[derive(serde::Serialize)]

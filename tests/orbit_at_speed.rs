@@ -53,6 +53,14 @@ fn shooting_at_a_weber_speed_reproduces_weber_s_orbit() {
                 o.multipliers[0]
             );
             assert!(o.stable && o.floquet_multiplier.norm() < 1.0);
+            // Weber's point carries its own multipliers (one variational integration after
+            // convergence): the same orbit, so the same multipliers, to the amplitude's
+            // uncertainty (the multiplier moves with the orbit by O(1) per unit amplitude)
+            assert_eq!(pt.stable, o.stable);
+            for (a, b) in pt.multipliers.iter().zip(&o.multipliers) {
+                assert!((a - b).norm() < amp_tol, "multiplier {a} vs {b}");
+            }
+            assert!((pt.floquet_multiplier - o.floquet_multiplier).norm() < amp_tol);
         }
     }
 }

@@ -1,10 +1,6 @@
 # One periodic orbit (hunting limit cycle) of Weber's branch, at amplitude parameter epsilon.
 # Same names as the points of `hopf-wheelset branch --json`.
 
-int8 STABILITY_UNKNOWN = 0
-int8 STABILITY_STABLE = 1
-int8 STABILITY_UNSTABLE = 2
-
 std_msgs/Header header          # stamp: when this point was computed
 uint32 parameters_revision      # parameter set of the computation (see HopfPoint)
 uint32 index                    # position in the sweep, from 0
@@ -23,8 +19,10 @@ uint32 iterations               # iterations of Weber's scheme (44) used
 bool converged                  # true for every reported point
 float64 residual                # final closure |x(T) - s|/|s| (dimensionless)
 float64 contraction_rate        # observed ratio of successive updates of the iteration
+Complex floquet_multiplier      # the non-trivial Floquet multiplier of largest modulus
+Complex[4] multipliers          # all four Floquet multipliers, the trivial one (= 1) first
+bool stable                     # every non-trivial multiplier inside the unit circle
 float64[4] initial_state        # initial state s = (z, dz/dt, theta, dtheta/dt) of the orbit
 float64[4] w                    # w of eq. (37) (same units as the state)
 float64 eta                     # eta = mu/epsilon^2 (1/s)
 float64 p_correction            # P = (T - T0)/epsilon^2 (s)
-int8 stability                  # STABILITY_*: orbital stability, when known

@@ -17,22 +17,6 @@ use serde::{Deserialize, Serialize};
 /// ROS package name of the interfaces.
 pub const PACKAGE: &str = "hopf_wheelset_msgs";
 
-/// `BranchPoint.STABILITY_UNKNOWN`.
-pub const STABILITY_UNKNOWN: i8 = 0;
-/// `STABILITY_STABLE`.
-pub const STABILITY_STABLE: i8 = 1;
-/// `STABILITY_UNSTABLE`.
-pub const STABILITY_UNSTABLE: i8 = 2;
-
-/// The `STABILITY_*` code of an optional stability verdict.
-pub fn stability_code(stable: Option<bool>) -> i8 {
-    match stable {
-        None => STABILITY_UNKNOWN,
-        Some(true) => STABILITY_STABLE,
-        Some(false) => STABILITY_UNSTABLE,
-    }
-}
-
 /// `builtin_interfaces/Time`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename = "builtin_interfaces/Time")]
@@ -216,17 +200,19 @@ pub struct BranchPoint {
     pub converged: bool,
     pub residual: f64,
     pub contraction_rate: f64,
+    pub floquet_multiplier: Complex,
+    pub multipliers: [Complex; 4],
+    pub stable: bool,
     pub initial_state: [f64; 4],
     pub w: [f64; 4],
     pub eta: f64,
     pub p_correction: f64,
-    pub stability: i8,
 }
 impl Message for BranchPoint {}
 
 impl BranchPoint {
-    /// The message for point number `index` of a sweep. Weber's iteration does not decide
-    /// orbital stability, so `stability` is `STABILITY_UNKNOWN`.
+    /// The message for point number `index` of a sweep, with the orbit's Floquet multipliers
+    /// and stability.
     pub fn new(header: Header, revision: u32, index: usize, p: &weber::BranchPoint) -> Self {
         Self {
             header,
@@ -246,11 +232,13 @@ impl BranchPoint {
             converged: p.converged,
             residual: p.residual,
             contraction_rate: p.contraction_rate,
+            floquet_multiplier: cx(p.floquet_multiplier),
+            multipliers: p.multipliers.map(cx),
+            stable: p.stable,
             initial_state: p.initial_state,
             w: p.w,
             eta: p.eta,
             p_correction: p.p_correction,
-            stability: STABILITY_UNKNOWN,
         }
     }
 }
@@ -568,12 +556,5 @@ mod tests {
             json_name(&continuation::EndReason::StepTooSmall("x".into())),
             "step_too_small"
         );
-    }
-
-    #[test]
-    fn stability_codes_match_the_msg_constants() {
-        assert_eq!(stability_code(None), 0);
-        assert_eq!(stability_code(Some(true)), 1);
-        assert_eq!(stability_code(Some(false)), 2);
     }
 }
