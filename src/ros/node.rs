@@ -42,6 +42,10 @@ pub const POINT_INTERVAL: Duration = Duration::from_millis(20);
 /// Least time between two publications of a latched result on one topic.
 pub const LATCHED_INTERVAL: Duration = Duration::from_millis(100);
 
+/// How long the node waits at shutdown for a computation still running (it is then abandoned:
+/// the process exits).
+pub const SHUTDOWN_GRACE: Duration = Duration::from_secs(1);
+
 /// QoS of `~/hopf_point`, `~/branch` and `~/time_series`: reliable, transient-local, keep last 1,
 /// so that a late subscriber (with transient-local durability) gets the current result.
 pub fn latched_qos() -> QosProfile {
@@ -128,7 +132,11 @@ pub fn run_node(argv: &[String]) -> Result<(), String> {
         .enable_all()
         .build()
         .map_err(|e| format!("cannot start the tokio runtime: {e}"))?;
-    rt.block_on(run(ros, domain, config, warnings))
+    let result = rt.block_on(run(ros, domain, config, warnings));
+    // A computation still running on a blocking thread (a sweep cannot be cancelled) must not
+    // hold up the exit after SIGINT/SIGTERM: dropping the runtime would wait for it to finish.
+    rt.shutdown_timeout(SHUTDOWN_GRACE);
+    result
 }
 
 /// The logger name rcl gives a node: its fully qualified name without the leading `/`, with `.`
