@@ -1,0 +1,427 @@
+//! The harness of the ROS interop tests (`ros_interop.rs`, `ros_reliability.rs`): the node as a
+//! child process on its own `ROS_DOMAIN_ID`, the rclpy peer `tests/peer/peer.py`, the CLI's
+//! JSON, and the prerequisite checks (peer set up, inside a loopback-only network namespace).
+#![allow(dead_code)]
+
+use serde_json::Value;
+use std::io::{BufRead, BufReader, Write};
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+pub const BIN: &str = env!("CARGO_BIN_EXE_hopf-wheelset");
+/// Bound on any one wait of a test (discovery is 1–3 s; a default sweep 0.1 s).
+pub const TIMEOUT: Duration = Duration::from_secs(40);
+
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Written past the test harness's capture, so a skip is seen even when the tests pass.
+pub fn loud(msg: &str) {
+    let bar = "!".repeat(78);
+    let _ = writeln!(std::io::stderr(), "\n{bar}\n{msg}\n{bar}");
+}
+
+/// Why the interop tests cannot run here, if they cannot.
+pub fn missing_prerequisite() -> Option<String> {
+    let peer = root().join(".peer");
+    for need in ["env.sh", "venv/bin/python"] {
+        if !peer.join(need).exists() {
+            return Some(format!(
+                "the rclpy peer is not set up ({} missing): run scripts/setup-peer.sh",
+                peer.join(need).display()
+            ));
+        }
+    }
+    // /proc/net/dev lists the interfaces of this process's network namespace (/sys/class/net
+    // would show the namespace sysfs was mounted in)
+    let ifaces: Vec<String> = std::fs::read_to_string("/proc/net/dev")
+        .unwrap_or_default()
+        .lines()
+        .skip(2)
+        .filter_map(|l| l.split(':').next())
+        .map(|s| s.trim().to_string())
+        .collect();
+    if ifaces != ["lo"] {
+        return Some(format!(
+            "not inside a loopback-only network namespace (interfaces: {ifaces:?}); DDS must not \
+             reach a real network: run `scripts/netns-run.sh cargo test --release`"
+        ));
+    }
+    None
+}
+
+/// `true` if the test may run; otherwise skips loudly, or fails under `CI=true`.
+pub fn ready(test: &str) -> bool {
+    match missing_prerequisite() {
+        None => true,
+        Some(why) => {
+            if std::env::var("CI").as_deref() == Ok("true") {
+                panic!("{test}: ROS interop test cannot run under CI=true: {why}");
+            }
+            loud(&format!("SKIPPED ROS interop test `{test}`: {why}"));
+            false
+        }
+    }
+}
+
+/// A running node; killed when dropped.
+pub struct NodeProc {
+    /// The node process.
+    pub child: Child,
+    lines: Arc<Mutex<Vec<String>>>,
+    rx: mpsc::Receiver<String>,
+    /// Its `ROS_DOMAIN_ID`.
+    pub domain: u16,
+    /// When it was started.
+    pub started: Instant,
+}
+
+impl NodeProc {
+    pub fn start(domain: u16, ros_args: &[&str]) -> Self {
+        let mut child = Command::new(BIN)
+            .arg("node")
+            .arg("--ros-args")
+            .args(ros_args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start the node");
+        let started = Instant::now();
+        let err = child.stderr.take().unwrap();
+        let lines = Arc::new(Mutex::new(Vec::new()));
+        let (tx, rx) = mpsc::channel();
+        let l2 = Arc::clone(&lines);
+        std::thread::spawn(move || {
+            for line in BufReader::new(err).lines().map_while(Result::ok) {
+                l2.lock().unwrap().push(line.clone());
+                let _ = tx.send(line);
+            }
+        });
+        Self {
+            child,
+            lines,
+            rx,
+            domain,
+            started,
+        }
+    }
+
+    /// Waits for a log line containing `needle`; returns it.
+    pub fn wait_log(&self, needle: &str) -> String {
+        let deadline = Instant::now() + TIMEOUT;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match self.rx.recv_timeout(left) {
+                Ok(l) if l.contains(needle) => return l,
+                Ok(_) => {}
+                Err(_) => panic!(
+                    "no node log line with `{needle}` after {TIMEOUT:?}; log:\n{}",
+                    self.log()
+                ),
+            }
+        }
+    }
+
+    pub fn log(&self) -> String {
+        self.lines.lock().unwrap().join("\n")
+    }
+}
+
+impl Drop for NodeProc {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Runs `peer.py ARGS` on the node's domain; returns its JSON (panics with its stderr on
+/// failure).
+pub fn peer(node: &NodeProc, args: &[&str]) -> Value {
+    let script = root().join("tests/peer/peer.py");
+    let env_sh = root().join(".peer/env.sh");
+    let child = Command::new("bash")
+        .arg("-c")
+        .arg(r#". "$0" && exec python "$@""#)
+        .arg(&env_sh)
+        .arg(&script)
+        .arg("--timeout")
+        .arg(TIMEOUT.as_secs().to_string())
+        .args(args)
+        .env("ROS_DOMAIN_ID", node.domain.to_string())
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start the rclpy peer");
+    // the peer bounds its own waits; this guard only catches a wedged interpreter. Output is
+    // drained while waiting (a full pipe would block the peer).
+    let pid = child.id();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    let out = match rx.recv_timeout(TIMEOUT * 3) {
+        Ok(out) => out.unwrap(),
+        Err(_) => {
+            let _ = Command::new("kill").arg("-9").arg(pid.to_string()).status();
+            panic!("peer {args:?} did not exit; node log:\n{}", node.log());
+        }
+    };
+    assert!(
+        out.status.success(),
+        "peer {args:?} failed: {}\nnode log:\n{}",
+        String::from_utf8_lossy(&out.stderr),
+        node.log()
+    );
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "peer {args:?} printed no JSON ({e}): {}",
+            String::from_utf8_lossy(&out.stdout)
+        )
+    })
+}
+
+/// The CLI's JSON for `hopf-wheelset ARGS…`.
+pub fn cli_args(args: &[&str]) -> Value {
+    let out = Command::new(BIN).args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// The CLI's JSON for `hopf-wheelset SUB --json -p …`.
+pub fn cli(sub: &str, params: &[(&str, &str)]) -> Value {
+    let mut cmd = Command::new(BIN);
+    cmd.arg(sub).arg("--json");
+    for (n, v) in params {
+        cmd.arg("-p").arg(format!("{n}={v}"));
+    }
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// Every key of the CLI's object is in the message with the same value (numbers bit for bit:
+/// the node runs the same deterministic code, and both sides print shortest round-trip
+/// decimals). Keys the message spells differently are listed in `skip`.
+pub fn assert_same(path: &str, cli: &Value, msg: &Value, skip: &[&str]) {
+    match (cli, msg) {
+        (Value::Object(c), Value::Object(m)) => {
+            for (k, cv) in c {
+                if skip.contains(&k.as_str()) {
+                    continue;
+                }
+                let mv = m.get(k).unwrap_or_else(|| {
+                    panic!("{path}.{k}: in the CLI JSON but not in the message")
+                });
+                assert_same(&format!("{path}.{k}"), cv, mv, skip);
+            }
+        }
+        (Value::Array(c), Value::Array(m)) => {
+            assert_eq!(c.len(), m.len(), "{path}: lengths");
+            for (i, (cv, mv)) in c.iter().zip(m).enumerate() {
+                assert_same(&format!("{path}[{i}]"), cv, mv, skip);
+            }
+        }
+        (Value::Number(c), Value::Number(m)) => {
+            assert_eq!(c.as_f64(), m.as_f64(), "{path}");
+        }
+        // the CLI writes a real complex number (a continuation point's multiplier) as a number
+        (Value::Number(c), Value::Object(m)) if m.contains_key("re") && m.contains_key("im") => {
+            assert_eq!(c.as_f64(), m["re"].as_f64(), "{path}.re");
+            assert_eq!(m["im"].as_f64(), Some(0.0), "{path}.im");
+        }
+        (c, m) => assert_eq!(c, m, "{path}"),
+    }
+}
+
+pub fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+impl NodeProc {
+    /// The node's process id.
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// Sends signal `sig` (`"INT"`, `"TERM"`, `"KILL"`) to the node.
+    pub fn signal(&self, sig: &str) {
+        let ok = Command::new("kill")
+            .arg(format!("-{sig}"))
+            .arg(self.pid().to_string())
+            .status()
+            .expect("run kill")
+            .success();
+        assert!(ok, "kill -{sig} {} failed", self.pid());
+    }
+
+    /// Waits up to `bound` for the node to exit; its exit status, or `None` if it is still
+    /// running.
+    pub fn wait_exit(&mut self, bound: Duration) -> Option<std::process::ExitStatus> {
+        let deadline = Instant::now() + bound;
+        loop {
+            if let Some(s) = self.child.try_wait().expect("try_wait") {
+                return Some(s);
+            }
+            if Instant::now() >= deadline {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// The node's resident memory (VmRSS, kB).
+    pub fn rss_kb(&self) -> u64 {
+        vm_rss_kb(self.pid())
+    }
+}
+
+/// VmRSS (kB) of process `pid`, from `/proc/PID/status`.
+pub fn vm_rss_kb(pid: u32) -> u64 {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).expect("read /proc status");
+    s.lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no VmRSS in /proc/{pid}/status"))
+}
+
+/// A long-running peer (`peer.py … hold`) that prints one JSON object per line; killed
+/// (SIGKILL) when dropped.
+pub struct PeerProc {
+    child: Child,
+    rx: mpsc::Receiver<Value>,
+    stderr: Arc<Mutex<String>>,
+    /// Every event received so far, in order.
+    pub events: Vec<Value>,
+}
+
+impl PeerProc {
+    /// Starts `peer.py ARGS` on `domain`.
+    pub fn start(domain: u16, args: &[&str]) -> Self {
+        let mut child = Command::new("bash")
+            .arg("-c")
+            .arg(r#". "$0" && exec python "$@""#)
+            .arg(root().join(".peer/env.sh"))
+            .arg(root().join("tests/peer/peer.py"))
+            .arg("--timeout")
+            .arg(TIMEOUT.as_secs().to_string())
+            .args(args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start the rclpy peer");
+        let out = child.stdout.take().unwrap();
+        let err = child.stderr.take().unwrap();
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(out).lines().map_while(Result::ok) {
+                if let Ok(v) = serde_json::from_str::<Value>(&line) {
+                    let _ = tx.send(v);
+                }
+            }
+        });
+        let stderr = Arc::new(Mutex::new(String::new()));
+        let e2 = Arc::clone(&stderr);
+        std::thread::spawn(move || {
+            for line in BufReader::new(err).lines().map_while(Result::ok) {
+                let mut e = e2.lock().unwrap();
+                e.push_str(&line);
+                e.push('\n');
+            }
+        });
+        Self {
+            child,
+            rx,
+            stderr,
+            events: Vec::new(),
+        }
+    }
+
+    /// Waits (up to [`TIMEOUT`]) for an event for which `pred` holds, or one already seen.
+    pub fn wait_event(&mut self, what: &str, pred: impl Fn(&Value) -> bool) -> Value {
+        self.wait_event_from(0, what, pred)
+    }
+
+    /// As [`Self::wait_event`], among the events from number `from` on.
+    pub fn wait_event_from(
+        &mut self,
+        from: usize,
+        what: &str,
+        pred: impl Fn(&Value) -> bool,
+    ) -> Value {
+        if let Some(e) = self.events.iter().skip(from).find(|e| pred(e)) {
+            return e.clone();
+        }
+        let deadline = Instant::now() + TIMEOUT;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match self.rx.recv_timeout(left) {
+                Ok(e) => {
+                    self.events.push(e.clone());
+                    if pred(&e) {
+                        return e;
+                    }
+                }
+                Err(_) => panic!(
+                    "peer: no {what} after {TIMEOUT:?}; events {:?}; stderr:\n{}",
+                    self.events,
+                    self.stderr.lock().unwrap()
+                ),
+            }
+        }
+    }
+
+    /// Takes in the events that have arrived meanwhile.
+    pub fn drain(&mut self) {
+        while let Ok(e) = self.rx.try_recv() {
+            self.events.push(e);
+        }
+    }
+
+    /// Writes one line to the peer's stdin.
+    pub fn send_line(&mut self, line: &str) {
+        let stdin = self.child.stdin.as_mut().expect("peer stdin");
+        writeln!(stdin, "{line}").expect("write to the peer");
+        stdin.flush().expect("flush to the peer");
+    }
+
+    /// The peer's stderr so far.
+    pub fn stderr(&self) -> String {
+        self.stderr.lock().unwrap().clone()
+    }
+
+    /// SIGKILL: the peer vanishes without saying goodbye (no DDS participant disposal).
+    pub fn kill9(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for PeerProc {
+    fn drop(&mut self) {
+        self.kill9();
+    }
+}
+
+/// The `p`-quantile (0 ≤ p ≤ 1) of sorted values, nearest rank.
+pub fn quantile(sorted: &[f64], p: f64) -> f64 {
+    let i = ((p * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1;
+    sorted[i]
+}
