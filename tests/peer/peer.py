@@ -1,7 +1,8 @@
 """rclpy (ROS 2 Jazzy, Fast DDS) peer of the hopf-wheelset node, driven by tests/ros_interop.rs.
 
 Each subcommand does one thing a ROS user would do, prints ONE JSON object on stdout and exits 0,
-or prints the reason on stderr and exits 1. Every wait is bounded (--timeout) and waits for an
+or prints the reason on stderr and exits 1 (`client` and `hold` instead print one JSON object per
+line, an event each, as it happens). Every wait is bounded (--timeout) and waits for an
 event (discovery, a sample, a response), never a fixed sleep.
 
   latched NODE            late joiner: ~/hopf_point, ~/branch, ~/time_series, ~/continued_branch
@@ -12,12 +13,28 @@ event (discovery, a sample, a response), never a fixed sleep.
                           report each result, then the latched branch that follows
   burst NODE NAME V1 V2 . set NAME to the values in quick pairs; every branch seen
   graph NODE              node list + list/get/describe parameters
-NODE is the fully qualified node name, e.g. /hopf_wheelset or /rig/front.
+  client NODE N@SPEED ... --calls K
+                          one client of a load test: connect (a first call, retried while it is
+                          lost), print {"event": "ready"}, wait for a line on stdin, make K calls
+                          back to back (cycling through the requests; a call without an answer
+                          after --call-timeout is sent again, up to --retries times, and
+                          reported), print {"event": "done", ...}
+  hold NODE [--orbit N@SPEED]
+                          subscribe to the four latched topics (and optionally send one
+                          ~/get_orbit call), printing one JSON line per event, until killed
+                          (made to be killed mid-transfer, or to watch a node restart)
+  supersede NODE NAME V1 V2 V3
+                          set NAME:=V1 (a long sweep), set V2 as soon as the first ~/branch_point
+                          of V1 arrives (mid-sweep), set V3 as soon as V2's ~/branch arrives (its
+                          continuation running); every latched message and point seen, in order
+NODE is the fully qualified node name, e.g. /hopf_wheelset or /rig/front. --name NAME names the
+peer's own node (default peer_<subcommand>).
 """
 import argparse
 import json
 import math
 import sys
+import threading
 import time
 
 import rclpy
@@ -159,8 +176,7 @@ def cmd_orbit(node, a):
     cli = node.create_client(GetOrbit, f'{a.node}/get_orbit')
     out = []
     for spec in a.requests:
-        n, _, speed = spec.partition('@')  # N@SPEED: starts with a digit even for speed < 0
-        req = GetOrbit.Request(speed=float(speed), sample_count=int(n or 0))
+        req = orbit_request(spec)
         wall = time.time()
         resp, dt = call(node, cli, req, a.timeout, f'{a.node}/get_orbit')
         d = to_py(resp)
@@ -239,6 +255,166 @@ def cmd_burst(node, a):
             'last_branch': to_py(branches[-1])}
 
 
+def orbit_request(spec):
+    n, _, speed = spec.partition('@')  # N@SPEED: starts with a digit even for speed < 0
+    return GetOrbit.Request(speed=float(speed), sample_count=int(n or 0))
+
+
+def cmd_client(node, a):
+    """One of the clients of a load test (a process of its own, so its own DDS participant)."""
+    reqs = [orbit_request(s) for s in a.requests]
+    qos = QoSProfile(depth=a.depth, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
+    cli = node.create_client(GetOrbit, f'{a.node}/get_orbit', qos_profile=qos)
+    t0 = time.monotonic()
+    if not cli.wait_for_service(timeout_sec=a.timeout):
+        raise TimeoutError(f'{a.node}/get_orbit not available after {a.timeout} s')
+    # A request sent while the node has not yet discovered this client can be lost for good
+    # (seen here with 20 clients joining at once; see docs/ros.md). A ROS client retries after a
+    # timeout; so does this connection call, and (with --retries) each measured call, which is
+    # then reported as retried and left out of the latencies.
+    lost = 0
+    while True:
+        fut = cli.call_async(reqs[0])
+        rclpy.spin_until_future_complete(node, fut, timeout_sec=a.handshake_timeout)
+        if fut.done():
+            break
+        cli.remove_pending_request(fut)
+        lost += 1
+        if lost >= a.handshake_attempts:
+            raise TimeoutError(f'{lost} connection calls lost in a row')
+    emit(event='ready', lost_connection_calls=lost, connect_s=time.monotonic() - t0)
+    # wait for "go" while spinning, as a live ROS node does
+    go = []
+    threading.Thread(target=lambda: go.append(sys.stdin.readline()), daemon=True).start()
+    spin_until(node, lambda: go, 3 * a.timeout, '"go" on stdin')
+    if not go[0]:
+        raise RuntimeError('stdin closed before "go"')
+    latencies, retried, failures, answers = [], [], [], {}
+    t1 = time.monotonic()
+    for j in range(a.calls):
+        k = j % len(reqs)
+        t = time.monotonic()
+        for attempt in range(1 + a.retries):
+            fut = cli.call_async(reqs[k])
+            rclpy.spin_until_future_complete(node, fut, timeout_sec=a.call_timeout)
+            if fut.done():
+                break
+            cli.remove_pending_request(fut)
+        dt = time.monotonic() - t
+        if not fut.done():
+            failures.append({'call': j, 'request': a.requests[k], 'after': dt})
+            continue
+        if attempt == 0:
+            latencies.append(dt)
+        else:
+            retried.append({'call': j, 'request': a.requests[k], 'attempts': attempt + 1,
+                            'after': dt})
+        ans = json.dumps(to_py(fut.result()), sort_keys=True)
+        d = answers.setdefault(a.requests[k], {})
+        d[ans] = d.get(ans, 0) + 1
+    emit(event='done', latencies=latencies, retried=retried, failures=failures,
+         elapsed=time.monotonic() - t1,
+         answers={spec: [{'count': c, 'answer': json.loads(x)} for x, c in d.items()]
+                  for spec, d in answers.items()})
+
+
+def emit(**event):
+    print(json.dumps(event), flush=True)
+
+
+LATCHED_TOPICS = (('hopf_point', HopfPoint), ('branch', Branch), ('time_series', TimeSeries),
+                  ('continued_branch', ContinuedBranch))
+
+
+def revision_of(topic, m):
+    """The parameter revision a latched message was computed from."""
+    return int(m.parameters_revision if topic in ('hopf_point', 'time_series')
+               else m.hopf.parameters_revision)
+
+
+def hash_of(topic, m):
+    """The parameter-set hash a latched message carries (~/time_series carries none)."""
+    if topic == 'time_series':
+        return None
+    return int(m.parameters_hash if topic == 'hopf_point' else m.hopf.parameters_hash)
+
+
+def cmd_hold(node, a):
+    """Subscribe to the latched topics, optionally send one get_orbit call, print every event
+    as one JSON line; meant to be killed (exits 1 if nobody does within a.timeout)."""
+    t0 = time.monotonic()
+
+    def seen(topic):
+        return lambda m: emit(event='message', topic=topic, revision=revision_of(topic, m),
+                              hash=hash_of(topic, m), t=time.monotonic() - t0)
+    for topic, ty in LATCHED_TOPICS:
+        node.create_subscription(ty, f'{a.node}/{topic}', seen(topic), LATCHED)
+    spin_until(node, lambda: all(node.count_publishers(f'{a.node}/{t}') > 0
+                                 for t, _ in LATCHED_TOPICS),
+               a.timeout, 'the latched publishers')
+    emit(event='matched', t=time.monotonic() - t0)
+    if a.orbit:
+        cli = node.create_client(GetOrbit, f'{a.node}/get_orbit')
+        if not cli.wait_for_service(timeout_sec=a.timeout):
+            raise TimeoutError('get_orbit not available')
+        fut = cli.call_async(orbit_request(a.orbit))
+        fut.add_done_callback(lambda f: emit(event='response', success=f.result().success,
+                                             t=time.monotonic() - t0))
+        emit(event='sent', t=time.monotonic() - t0)
+    spin_until(node, lambda: False, a.timeout, 'being killed')  # raises after a.timeout
+
+
+def cmd_supersede(node, a):
+    got = {t: [] for t, _ in LATCHED_TOPICS}
+    order = []  # [topic, revision] in arrival order, the points included
+    points = []
+    last_branch = []
+
+    def keep(topic):
+        def cb(m):
+            rev = revision_of(topic, m)
+            got[topic].append(rev)
+            order.append([topic, rev])
+            if topic == 'branch':
+                last_branch[:] = [m]
+        return cb
+    for topic, ty in LATCHED_TOPICS:
+        node.create_subscription(ty, f'{a.node}/{topic}', keep(topic), LATCHED)
+
+    def point(m):
+        points.append(m.parameters_revision)
+        order.append(['branch_point', m.parameters_revision])
+    node.create_subscription(BranchPoint, f'{a.node}/branch_point', point, STREAM)
+    spin_until(node, lambda: all(got.values()), a.timeout, 'the current latched results')
+    base = max(got['continued_branch'][-1], got['branch'][-1])
+    spin_until(node, lambda: node.count_publishers(f'{a.node}/branch_point') > 0, a.timeout,
+               'the branch_point publisher')
+    results = []
+
+    def set_one(v):
+        r, _ = set_params(node, a.node, [(a.name, v)], a.timeout)
+        if not r[0]['successful']:
+            raise RuntimeError(f'set {a.name}={v} refused: {r[0]["reason"]}')
+        results.extend(r)
+    set_one(a.v1)
+    spin_until(node, lambda: base + 1 in points, a.timeout, f'a branch_point of revision {base + 1}')
+    points_before_v2 = points.count(base + 1)
+    set_one(a.v2)
+    spin_until(node, lambda: base + 2 in got['branch'], a.timeout, f'the branch of revision {base + 2}')
+    set_one(a.v3)
+    last = base + 3
+    spin_until(node, lambda: all(v and v[-1] == last for v in got.values()), a.timeout,
+               f'every latched topic at revision {last}')
+    # anything stale would come after; listen on (bounded)
+    t = time.monotonic()
+    while time.monotonic() - t < a.linger:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return {'base': base, 'revisions': got, 'points': points, 'order': order,
+            'points_of_v1_before_v2': points_before_v2, 'results': results,
+            'last_branch': to_py(last_branch[0])}
+
+
 def cmd_graph(node, a):
     ns, _, name = a.node.rpartition('/')
     ns = ns or '/'
@@ -276,9 +452,21 @@ def main():
     s = sub.add_parser('burst'); s.add_argument('node'); s.add_argument('name')
     s.add_argument('values', nargs='+')
     s = sub.add_parser('graph'); s.add_argument('node')
+    s = sub.add_parser('client'); s.add_argument('node'); s.add_argument('requests', nargs='+')
+    s.add_argument('--calls', type=int, default=50)
+    s.add_argument('--depth', type=int, default=10)
+    s.add_argument('--call-timeout', type=float, default=5.0)
+    s.add_argument('--retries', type=int, default=0)
+    s.add_argument('--handshake-timeout', type=float, default=5.0)
+    s.add_argument('--handshake-attempts', type=int, default=6)
+    s = sub.add_parser('hold'); s.add_argument('node'); s.add_argument('--orbit')
+    s = sub.add_parser('supersede'); s.add_argument('node'); s.add_argument('name')
+    s.add_argument('v1'); s.add_argument('v2'); s.add_argument('v3')
+    s.add_argument('--linger', type=float, default=1.0)
+    p.add_argument('--name')
     a = p.parse_args()
     rclpy.init()
-    node = Node(f'peer_{a.cmd}')
+    node = Node(a.name or f'peer_{a.cmd}')
     try:
         out = globals()[f'cmd_{a.cmd}'](node, a)
     except Exception as e:  # reported to the Rust test, which fails with it
@@ -287,7 +475,8 @@ def main():
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-    print(json.dumps(out))
+    if out is not None:
+        print(json.dumps(out))
 
 
 if __name__ == '__main__':
