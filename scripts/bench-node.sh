@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# scripts/bench-node.sh [--quick] [bench_node.py options] -- node-side benchmark: time from the
+# node's start to the first latched ~/branch at an rclpy subscriber, ~/get_orbit round trips from
+# an rclpy client (p50/p90/p99/max), the node's VmRSS, SIGTERM to exit. Prints a table; no time
+# targets. --quick (CI): one node start, 50 calls, about 10 s. Default: 5 starts x 200 calls.
+#
+# Runs the node and the rclpy peer (scripts/setup-peer.sh, into .peer/) inside a loopback-only
+# network namespace (scripts/netns-run.sh): no DDS traffic leaves the machine.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+cargo build --release --bin hopf-wheelset >&2
+[ -f .peer/env.sh ] || scripts/setup-peer.sh >&2
+exec scripts/netns-run.sh bash -c '. .peer/env.sh && exec python tests/peer/bench_node.py --bin target/release/hopf-wheelset "$@"' bench-node "$@"
