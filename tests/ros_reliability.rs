@@ -45,16 +45,17 @@ const LOAD_CLIENTS: usize = 20;
 /// History depth of each client's request writer and reply reader. Every reply of the service
 /// goes to every client's reply reader (one reply topic; each client keeps only its own), so
 /// with rclpy's default depth of 10 a client's reply can be pushed out by the 19 others' before
-/// rclpy takes it: about 1 % of the calls were lost that way here, against this node and
-/// equally against an rclpy server (Fast DDS at both ends; see docs/ros.md). 100 covers 20
-/// clients with room to spare.
+/// rclpy takes it: against an rclpy server (Fast DDS at both ends) 0.9 % of 1000 such calls were
+/// lost that way with depth 10 and none with 1000 (docs/ros.md). 100 covers 20 clients with room
+/// to spare.
 const CLIENT_DEPTH: usize = 100;
 /// A measured call without an answer after this long is sent again (as a ROS client with a
 /// timeout would), up to 3 times. Answers take 5–60 ms here, and a request the node has not
 /// matched yet arrives at the writer's next heartbeat (3 s, docs/ros.md), so 5 s is a loss.
 const CALL_TIMEOUT_S: f64 = 5.0;
-/// Bound on the calls that needed a resend. Here 0–7 of the 1000 (up to 0.7 %) were lost on
-/// the way to the node in every run, most of them at the moment all 20 clients start at once:
+/// Bound on the calls that needed a resend. Here 7–16 of the 1000 (up to 1.6 %) were lost on
+/// the way to the node in every run, nearly all of them the first call each client makes when
+/// all 20 start at once:
 /// the request reaches neither the node's server nor its DDS reader's cache (checked with a
 /// polling fallback that found nothing), while the same clients against an rclpy server (Fast
 /// DDS at both ends, shared memory instead of UDP) lost none; see docs/ros.md. 5 % keeps this
@@ -64,8 +65,8 @@ const MAX_RETRIED: usize = 50;
 const LOAD_CALLS: usize = 50;
 /// Bound on the node's RSS growth over the 1000 measured calls (all clients already connected):
 /// an answer is 1–2 kB and nothing per call is meant to be kept, so a leak of a few kB per call
-/// would exceed it; the allocator and RustDDS's caches (64 samples per topic) grow by well under
-/// 1 MB here (measured about 0.3–0.5 MB).
+/// would exceed it; the allocator and RustDDS's caches (64 samples per topic) grow by about 1 MB
+/// here (0.8–1.3 MB measured).
 const LOAD_GROWTH_KB: u64 = 5 * 1024;
 /// Bound on the node's RSS growth from idle to after the load: the 20 extra DDS participants
 /// (their discovery data, matched request writers and response readers, send buffers) add a few
@@ -209,8 +210,8 @@ fn a_peer_killed_mid_transfer_and_restarted_under_its_name_gets_everything_again
         return;
     }
     // a large latched time series (20 000 samples, 800 kB) and a large get_orbit answer (100 000
-    // samples, 4 MB): both take seconds to reach Fast DDS (docs/ros.md), so the peer dies while
-    // they are on the way
+    // samples, 4 MB, about 30 s to reach Fast DDS: docs/ros.md): the peer dies while the answer
+    // is on its way (and, in some runs, the time series)
     let node = NodeProc::start(42, &["-p", "simulation_samples:=20000"]);
     node.wait_log("continued branch:");
     let mut victim = PeerProc::start(
