@@ -41,7 +41,9 @@ const LOAD_REQUESTS: [(&str, &str, &str); 5] = [
     ("0@4.0", "4.0", "0"),
     ("0@5.0", "5.0", "0"),
 ];
+/// Clients of the load test, and calls each makes (1000 in all).
 const LOAD_CLIENTS: usize = 20;
+const LOAD_CALLS: usize = 50;
 /// History depth of each client's request writer and reply reader. Every reply of the service
 /// goes to every client's reply reader (one reply topic; each client keeps only its own), so
 /// with rclpy's default depth of 10 a client's reply can be pushed out by the 19 others' before
@@ -55,24 +57,23 @@ const CLIENT_DEPTH: usize = 100;
 const CALL_TIMEOUT_S: f64 = 5.0;
 /// Bound on the calls that needed a resend. Here 7–16 of the 1000 (up to 1.6 %) were lost on
 /// the way to the node in every run, nearly all of them the first call each client makes when
-/// all 20 start at once:
-/// the request reaches neither the node's server nor its DDS reader's cache (checked with a
-/// polling fallback that found nothing), while the same clients against an rclpy server (Fast
-/// DDS at both ends, shared memory instead of UDP) lost none; see docs/ros.md. 5 % keeps this
-/// test from failing on that known loss while still catching a node that stops answering
-/// (every call of a stuck client would need a resend: 50 per client).
+/// all 20 start at once: the request reaches neither the node's server nor its DDS reader's
+/// cache (checked with a polling fallback that found nothing), while the same clients against
+/// an rclpy server (Fast DDS at both ends, shared memory instead of UDP) lost none; see
+/// docs/ros.md. 50 (5 %) is three times the most seen, so this known loss does not fail the
+/// test, while a node that loses requests routinely does (and a call unanswered after 4 sends
+/// fails it at once).
 const MAX_RETRIED: usize = 50;
-const LOAD_CALLS: usize = 50;
 /// Bound on the node's RSS growth over the 1000 measured calls (all clients already connected):
 /// an answer is 1–2 kB and nothing per call is meant to be kept, so a leak of a few kB per call
 /// would exceed it; the allocator and RustDDS's caches (64 samples per topic) grow by about 1 MB
 /// here (0.8–1.3 MB measured).
 const LOAD_GROWTH_KB: u64 = 5 * 1024;
 /// Bound on the node's RSS growth from idle to after the load: the 20 extra DDS participants
-/// (their discovery data, matched request writers and response readers, send buffers) add a few
-/// MB at most (measured about 1 MB); 20 MB is about 1.3 times the idle node's RSS, far more than
-/// the participants need and far less than a leak of responses (1000 answers, or a 4 MB sample
-/// per client) would take.
+/// (discovery data, matched request writers and reply readers, their buffers) and the calls
+/// added 1–1.4 MB here. 20 MB is more than ten times that and about 1.3 times the idle node's
+/// RSS: it catches per-participant state that blows up (say a send buffer per matched reader),
+/// while a leak per call is caught by `LOAD_GROWTH_KB`.
 const LOAD_TOTAL_GROWTH_KB: u64 = 20 * 1024;
 
 #[test]
