@@ -126,6 +126,8 @@ pub enum EndReason {
     MaxPoints,
     /// The step size fell below its minimum: the corrector kept failing.
     StepTooSmall(String),
+    /// The caller cancelled the continuation (for instance: a newer parameter set).
+    Cancelled,
 }
 
 /// The continued branch.
@@ -327,7 +329,20 @@ pub fn continue_branch(
     h: &HopfPoint,
     start: &[BranchPoint],
     settings: &BranchSettings,
+    observe: impl FnMut(&ContinuationPoint),
+) -> Result<ContinuationBranch, String> {
+    continue_branch_until(p, h, start, settings, observe, &|| false)
+}
+
+/// [`continue_branch`], asking `cancelled()` before every predictor–corrector step: once it
+/// says so the branch ends with the points so far and [`EndReason::Cancelled`].
+pub fn continue_branch_until(
+    p: &WheelsetParams,
+    h: &HopfPoint,
+    start: &[BranchPoint],
+    settings: &BranchSettings,
     mut observe: impl FnMut(&ContinuationPoint),
+    cancelled: &dyn Fn() -> bool,
 ) -> Result<ContinuationBranch, String> {
     let n = settings.continuation_steps_per_period;
     let mut stats = Stats::default();
@@ -362,6 +377,10 @@ pub fn continue_branch(
     let mut first = true;
     let end;
     loop {
+        if cancelled() {
+            end = EndReason::Cancelled;
+            break;
+        }
         if points.len() >= settings.continuation_max_points {
             end = EndReason::MaxPoints;
             break;
@@ -550,12 +569,30 @@ pub fn continued_branch_observed(
     h: &HopfPoint,
     observe: impl FnMut(&ContinuationPoint),
 ) -> Result<ContinuationBranch, String> {
+    continued_branch_until(cfg, h, observe, &|| false)
+}
+
+/// [`continued_branch_observed`], asking `cancelled()` between steps (of the short start-up
+/// sweep too); a cancelled branch ends with [`EndReason::Cancelled`].
+pub fn continued_branch_until(
+    cfg: &crate::config::Config,
+    h: &HopfPoint,
+    observe: impl FnMut(&ContinuationPoint),
+    cancelled: &dyn Fn() -> bool,
+) -> Result<ContinuationBranch, String> {
     let mut near = cfg.branch;
     near.epsilon_max = 0.02;
     near.epsilon_points = 2;
     near.steps_per_period = cfg.branch.continuation_steps_per_period;
-    let start = crate::weber::sweep(&cfg.wheelset, h, &near, |_| {})?;
-    continue_branch(&cfg.wheelset, h, &start.points, &cfg.branch, observe)
+    let start = crate::weber::sweep_until(&cfg.wheelset, h, &near, |_| {}, cancelled)?;
+    continue_branch_until(
+        &cfg.wheelset,
+        h,
+        &start.points,
+        &cfg.branch,
+        observe,
+        cancelled,
+    )
 }
 
 /// All periodic orbits of the continued branch at forward speed `speed` (m/s), each solved

@@ -198,6 +198,8 @@ pub enum Failure {
     Integration(String),
     /// An iterate left the finite numbers or crossed Γ ≤ 0 or T ≤ 0.
     OutOfDomain(String),
+    /// The caller cancelled the sweep (for instance: a newer parameter set superseded it).
+    Cancelled,
 }
 
 /// The attempt that ended a sweep.
@@ -222,6 +224,13 @@ impl fmt::Display for StopInfo {
             Failure::MaxIterations => "the iteration cap was reached".to_string(),
             Failure::Integration(e) => format!("the initial-value problem (45) failed: {e}"),
             Failure::OutOfDomain(e) => format!("an iterate left the domain: {e}"),
+            Failure::Cancelled => {
+                return write!(
+                    f,
+                    "the sweep was cancelled at epsilon = {:.6} (after {} iterations there)",
+                    self.epsilon, self.iterations
+                )
+            }
         };
         write!(
             f,
@@ -307,6 +316,20 @@ pub fn solve_epsilon(
     settings: &BranchSettings,
     stats: &mut Stats,
 ) -> Result<BranchPoint, StopInfo> {
+    solve_epsilon_until(params, hopf, mats, epsilon, settings, stats, &|| false)
+}
+
+/// [`solve_epsilon`], asking `cancelled()` before every iteration (each one initial-value
+/// problem) and stopping with [`Failure::Cancelled`] when it says so.
+pub fn solve_epsilon_until(
+    params: &WheelsetParams,
+    hopf: &HopfPoint,
+    mats: &WeberMatrices,
+    epsilon: f64,
+    settings: &BranchSettings,
+    stats: &mut Stats,
+    cancelled: &dyn Fn() -> bool,
+) -> Result<BranchPoint, StopInfo> {
     let e = epsilon;
     let (e2, e3) = (e * e, e * e * e);
     let mut u = SVector::<f64, 6>::zeros(); // (w, η, P), eq. (42)
@@ -323,6 +346,9 @@ pub fn solve_epsilon(
         residual: res,
     };
     for it in 0..=settings.weber_max_iterations {
+        if cancelled() {
+            return Err(fail(Failure::Cancelled, it, rate, f64::NAN));
+        }
         let w = State::new(u[0], u[1], u[2], u[3]);
         let s = mats.p * e + w * e3;
         let mu = e2 * u[4];
@@ -494,14 +520,26 @@ pub fn sweep(
     params: &WheelsetParams,
     hopf: &HopfPoint,
     settings: &BranchSettings,
+    observe: impl FnMut(&BranchPoint),
+) -> Result<Branch, String> {
+    sweep_until(params, hopf, settings, observe, &|| false)
+}
+
+/// [`sweep`], asking `cancelled()` before every iteration of (44): once it says so the sweep
+/// ends at once, with the points so far and `stopped` = [`Failure::Cancelled`].
+pub fn sweep_until(
+    params: &WheelsetParams,
+    hopf: &HopfPoint,
+    settings: &BranchSettings,
     mut observe: impl FnMut(&BranchPoint),
+    cancelled: &dyn Fn() -> bool,
 ) -> Result<Branch, String> {
     let mats = weber_matrices(params, hopf)?;
     let mut stats = Stats::default();
     let mut points = Vec::new();
     let mut stopped = None;
     for e in epsilon_grid(settings) {
-        match solve_epsilon(params, hopf, &mats, e, settings, &mut stats) {
+        match solve_epsilon_until(params, hopf, &mats, e, settings, &mut stats, cancelled) {
             Ok(pt) => {
                 observe(&pt);
                 points.push(pt);

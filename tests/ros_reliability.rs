@@ -477,9 +477,16 @@ fn a_change_in_the_middle_of_a_long_sweep_supersedes_it_and_nothing_stale_follow
         "continued_branch: {:?}",
         revs("continued_branch")
     );
-    assert!(node
-        .log()
-        .contains("parameter revision 1 superseded while computing; result dropped"));
+    // ... and cancelled there: the sweep stopped long before its 80th orbit
+    let log = node.log();
+    let key = "parameter revision 1 superseded while computing: cancelled after ";
+    let done: usize = log
+        .split(key)
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no cancellation of revision 1 in the log:\n{log}"));
+    assert!(done < 80, "revision 1 ran to {done} of 80 orbits");
     // the stream: revision 1's points stop once it is superseded, and none comes after a newer one
     let points: Vec<u64> = got["points"].as_array().unwrap().iter().map(u).collect();
     assert!(
@@ -509,7 +516,7 @@ fn a_change_in_the_middle_of_a_long_sweep_supersedes_it_and_nothing_stale_follow
     loud(&format!(
         "MEASURED supersede: latched revisions hopf_point {:?} branch {:?} time_series {:?} \
          continued_branch {:?}; {n1} of revision 1's 80 points streamed before it was superseded \
-         ({} before the change was sent)",
+         ({} before the change was sent), {done} computed before it was cancelled",
         revs("hopf_point"),
         revs("branch"),
         revs("time_series"),

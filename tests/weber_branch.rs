@@ -287,3 +287,38 @@ fn newton_acceleration_extends_the_converged_range_and_finds_the_same_orbits() {
     let fine = ode::integrate(&sys, &s, far.period, 4 * newton.steps_per_period, &mut st).unwrap();
     assert!((fine - s).norm() < 1e-9 * s.norm());
 }
+
+#[test]
+fn a_cancelled_sweep_or_continuation_stops_at_once_and_keeps_its_points() {
+    // The node cancels a superseded computation through the `cancelled` hook: asked before
+    // every iteration of (44) and every continuation step. Cancel after 3 observed points.
+    use hopf_wheelset::continuation::{continued_branch_until, EndReason};
+    use std::cell::Cell;
+    let p = WheelsetParams::paper();
+    let h = analyse(&p).unwrap();
+    let settings = BranchSettings::default();
+    let seen = Cell::new(0usize);
+    let b = weber::sweep_until(&p, &h, &settings, |_| seen.set(seen.get() + 1), &|| {
+        seen.get() >= 3
+    })
+    .unwrap();
+    assert_eq!(b.points.len(), 3);
+    let stop = b.stopped.as_ref().unwrap();
+    assert!(matches!(stop.reason, Failure::Cancelled));
+    assert!(stop.to_string().contains("cancelled"), "{stop}");
+    // the points before the cancellation are those of the full sweep, bit for bit
+    let full = weber::sweep(&p, &h, &settings, |_| {}).unwrap();
+    for (a, f) in b.points.iter().zip(&full.points) {
+        assert_eq!(a.gamma, f.gamma);
+        assert_eq!(a.lateral_amplitude, f.lateral_amplitude);
+    }
+    let cfg = hopf_wheelset::config::Config::default();
+    let seen = Cell::new(0usize);
+    let c = continued_branch_until(&cfg, &h, |_| seen.set(seen.get() + 1), &|| seen.get() >= 5)
+        .unwrap();
+    assert_eq!(c.points.len(), 5);
+    assert_eq!(c.end, EndReason::Cancelled);
+    // cancelled before it starts: nothing computed, no error
+    let c = continued_branch_until(&cfg, &h, |_| {}, &|| true).unwrap();
+    assert!(c.points.is_empty() && c.end == EndReason::Cancelled);
+}

@@ -328,12 +328,20 @@ async fn worker(
         let computed = tokio::task::spawn_blocking(move || {
             let h = hopf::analyse(&job.config.wheelset).map_err(|e| e.to_string())?;
             let mut index = 0usize;
-            weber::sweep(&job.config.wheelset, &h, &job.config.branch, |p| {
-                if b.latest_revision() == job.revision {
-                    let _ = tx.send(BranchPoint::new(Header::now(), job.revision, index, p));
-                }
-                index += 1;
-            })
+            // a newer parameter set cancels the sweep between two iterations of (44)
+            let superseded = || b.latest_revision() != job.revision;
+            weber::sweep_until(
+                &job.config.wheelset,
+                &h,
+                &job.config.branch,
+                |p| {
+                    if !superseded() {
+                        let _ = tx.send(BranchPoint::new(Header::now(), job.revision, index, p));
+                    }
+                    index += 1;
+                },
+                &superseded,
+            )
         })
         .await
         .unwrap_or_else(|e| Err(format!("the branch computation panicked: {e}")));
@@ -343,9 +351,11 @@ async fn worker(
                 "parameter revision {}: branch computation failed: {e}; still serving the previous results",
                 job.revision
             )),
-            Ok(_) if stale(&bridge) => log.info(&format!(
-                "parameter revision {} superseded while computing; result dropped",
-                job.revision
+            Ok(branch) if stale(&bridge) => log.info(&format!(
+                "parameter revision {} superseded while computing: cancelled after {} of {} orbits ({secs:.3} s), nothing published",
+                job.revision,
+                branch.points.len(),
+                job.config.branch.epsilon_points
             )),
             Ok(branch) => {
                 pace(last_branch, LATCHED_INTERVAL).await;
@@ -397,15 +407,17 @@ async fn update_orbit_source(
     job: Job,
     id: ParamsId,
     hopf: hopf::HopfPoint,
-    bridge: &Bridge,
+    bridge: &Arc<Bridge>,
     pubs: &Publishers,
     last: &mut Option<Instant>,
     current: &Shared,
     log: &Log,
 ) {
     let t0 = Instant::now();
+    let b = Arc::clone(bridge);
     let continued = tokio::task::spawn_blocking(move || {
-        crate::continuation::continued_branch(&job.config, &hopf)
+        let superseded = || b.latest_revision() != job.revision;
+        crate::continuation::continued_branch_until(&job.config, &hopf, |_| {}, &superseded)
     })
     .await
     .unwrap_or_else(|e| Err(format!("the continuation panicked: {e}")));
