@@ -35,6 +35,19 @@ pub fn simulate_from(
     duration: f64,
     samples: usize,
 ) -> Result<TimeSeries, String> {
+    simulate_from_until(config, x0, speed, duration, samples, &|| false)
+}
+
+/// [`simulate_from`], asking `cancelled()` before every sample; a cancelled simulation is an
+/// error that says so.
+pub fn simulate_from_until(
+    config: &Config,
+    x0: &State,
+    speed: f64,
+    duration: f64,
+    samples: usize,
+    cancelled: &dyn Fn() -> bool,
+) -> Result<TimeSeries, String> {
     config.validate().map_err(|e| e.to_string())?;
     if !(speed.is_finite() && speed > 0.0) {
         return Err(format!(
@@ -61,6 +74,12 @@ pub fn simulate_from(
     let mut x = *x0;
     out.push(Sample::new(0.0, &x));
     for i in 1..samples {
+        if cancelled() {
+            return Err(format!(
+                "simulation cancelled at t = {:.3} s",
+                (i - 1) as f64 * dt
+            ));
+        }
         x = ode::integrate(&sys, &x, dt, sub, &mut stats).map_err(|e| {
             format!(
                 "simulation at {speed} m/s failed after t = {:.3} s: {e}",
@@ -82,12 +101,18 @@ pub fn simulate_from(
 /// Simulates with the configuration's `simulation_*` settings from `z(0) = simulation_initial_z`
 /// (the other components zero).
 pub fn simulate(config: &Config) -> Result<TimeSeries, String> {
+    simulate_until(config, &|| false)
+}
+
+/// [`simulate`], asking `cancelled()` before every sample.
+pub fn simulate_until(config: &Config, cancelled: &dyn Fn() -> bool) -> Result<TimeSeries, String> {
     let b = &config.branch;
-    simulate_from(
+    simulate_from_until(
         config,
         &State::new(b.simulation_initial_z, 0.0, 0.0, 0.0),
         b.simulation_speed,
         b.simulation_duration,
         b.simulation_samples,
+        cancelled,
     )
 }

@@ -321,4 +321,12 @@ fn a_cancelled_sweep_or_continuation_stops_at_once_and_keeps_its_points() {
     // cancelled before it starts: nothing computed, no error
     let c = continued_branch_until(&cfg, &h, |_| {}, &|| true).unwrap();
     assert!(c.points.is_empty() && c.end == EndReason::Cancelled);
+    // the simulation: cancelled after 10 samples, it says so
+    let n = Cell::new(0usize);
+    let e = hopf_wheelset::simulate::simulate_until(&cfg, &|| {
+        n.set(n.get() + 1);
+        n.get() > 10
+    })
+    .unwrap_err();
+    assert!(e.contains("simulation cancelled at t = "), "{e}");
 }

@@ -458,16 +458,24 @@ async fn update_orbit_source(
 async fn publish_time_series(
     job: &Job,
     critical_speed: f64,
-    bridge: &Bridge,
+    bridge: &Arc<Bridge>,
     pubs: &Publishers,
     last: &mut Option<Instant>,
     log: &Log,
 ) {
     let cfg = job.config;
     let t0 = Instant::now();
-    let sim = tokio::task::spawn_blocking(move || simulate::simulate(&cfg))
-        .await
-        .unwrap_or_else(|e| Err(format!("the simulation panicked: {e}")));
+    let b = Arc::clone(bridge);
+    let revision = job.revision;
+    let sim = tokio::task::spawn_blocking(move || {
+        simulate::simulate_until(&cfg, &|| b.latest_revision() != revision)
+    })
+    .await
+    .unwrap_or_else(|e| Err(format!("the simulation panicked: {e}")));
+    if bridge.latest_revision() != job.revision {
+        // superseded (and cancelled): nothing to report or publish
+        return;
+    }
     match sim {
         Err(e) => log.error(&format!(
             "parameter revision {}: simulation failed: {e}",
