@@ -55,15 +55,6 @@ const CLIENT_DEPTH: usize = 100;
 /// timeout would), up to 3 times. Answers take 5–60 ms here, and a request the node has not
 /// matched yet arrives at the writer's next heartbeat (3 s, docs/ros.md), so 5 s is a loss.
 const CALL_TIMEOUT_S: f64 = 5.0;
-/// Bound on the calls that needed a resend. Here 7–16 of the 1000 (up to 1.6 %) were lost on
-/// the way to the node in every run, nearly all of them the first call each client makes when
-/// all 20 start at once: the request reaches neither the node's server nor its DDS reader's
-/// cache (checked with a polling fallback that found nothing), while the same clients against
-/// an rclpy server (Fast DDS at both ends, shared memory instead of UDP) lost none; see
-/// docs/ros.md. 50 (5 %) is three times the most seen, so this known loss does not fail the
-/// test, while a node that loses requests routinely does (and a call unanswered after 4 sends
-/// fails it at once).
-const MAX_RETRIED: usize = 50;
 /// Bound on the node's RSS growth over the 1000 measured calls (all clients already connected):
 /// an answer is 1–2 kB and nothing per call is meant to be kept, so a leak of a few kB per call
 /// would exceed it; the allocator and RustDDS's caches (64 samples per topic) grow by about 1 MB
@@ -142,8 +133,15 @@ fn twenty_clients_calling_get_orbit_50_times_each_are_all_answered_without_memor
     let elapsed = t0.elapsed().as_secs_f64();
     let rss_after = node.rss_kb();
     assert_eq!(latencies.len() + retried.len(), LOAD_CLIENTS * LOAD_CALLS);
+    // No call may need a resend. Before the node took its requests out of the DDS reader at once
+    // (`receive_orbit_requests` in src/ros/node.rs), 2–16 of the 1000 were lost in every run,
+    // nearly all the first call of the clients last in RustDDS's GUID order: RustDDS received and
+    // acknowledged them, then its reader cache's garbage collection dropped them untaken (seen on
+    // the wire, docs/ros.md). Since then none in 9 runs. A lost UDP datagram is repaired within a
+    // heartbeat (3 s), before the 5 s timeout; every client has at most one call outstanding, so at
+    // most 20 requests ever wait in the reader, far from its 64.
     assert!(
-        retried.len() <= MAX_RETRIED,
+        retried.is_empty(),
         "{} calls needed a resend: {retried:?}",
         retried.len()
     );

@@ -14,7 +14,9 @@
 //!   per [`POINT_INTERVAL`], dropping points of superseded computations;
 //! - the **server** of `~/get_orbit`: each request is computed on a blocking thread from the
 //!   continued branch of the last finished computation; every bad request gets
-//!   `success = false` and the reason.
+//!   `success = false` and the reason. A task of its own takes the requests out of the DDS
+//!   reader the moment they arrive and queues them in arrival order (see
+//!   [`receive_orbit_requests`]: RustDDS drops samples a reader leaves untaken too long).
 
 use super::args::{self, RosArgs};
 use super::messages::{
@@ -548,33 +550,59 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
     }
 }
 
+/// Takes every `~/get_orbit` request out of the DDS reader as soon as it arrives and queues it
+/// for [`serve_orbits`]. RustDDS 0.15 trims a topic's reader cache to its newest 64 samples
+/// (garbage collection every 4 s), taken by the reader or not, and hands a reliable reader the
+/// pending samples writer by writer in GUID order. A server that took the next request only after
+/// answering the previous one left the requests of the clients last in that order waiting while
+/// the others' kept coming, until the collection dropped them, after RustDDS had acknowledged
+/// them (so the clients' Fast DDS never sent them again): 2–16 of 1000 calls with 20 clients
+/// (docs/ros.md). Taken at once, a request can be dropped only if 64 arrive between two wake-ups
+/// of this task; the queue also serves the requests in arrival order.
+async fn receive_orbit_requests(
+    server: Arc<Server<GetOrbitRequest, GetOrbitResponse>>,
+    queue: mpsc::Sender<(ros2_client::RmwRequestId, GetOrbitRequest)>,
+    log: Log,
+) {
+    loop {
+        match server.async_receive_request().await {
+            Ok(r) => {
+                if queue.send(r).await.is_err() {
+                    return;
+                }
+            }
+            Err(e) => log.warn(&format!("get_orbit: bad request: {e:?}")),
+        }
+    }
+}
+
+/// Requests queued for [`serve_orbits`] (small structs). Only when this many wait unanswered does
+/// [`receive_orbit_requests`] stop draining the DDS reader.
+const REQUEST_QUEUE: usize = 1024;
+
 async fn serve_orbits(
     server: Server<GetOrbitRequest, GetOrbitResponse>,
     current: Shared,
     log: Log,
 ) {
-    loop {
-        match server.async_receive_request().await {
-            Ok((id, req)) => {
-                let cur = current.read().ok().and_then(|c| c.clone());
-                let speed = req.speed;
-                let rev = cur.as_ref().map_or(0, |c| c.job.revision);
-                let resp = tokio::task::spawn_blocking(move || answer(cur.as_deref(), &req))
-                    .await
-                    .unwrap_or_else(|e| {
-                        GetOrbitResponse::failure(rev, format!("internal error: {e}"))
-                    });
-                if !resp.success {
-                    log.info(&format!(
-                        "get_orbit at {speed} m/s refused: {}",
-                        resp.message
-                    ));
-                }
-                if let Err(e) = server.async_send_response(id, resp).await {
-                    log.warn(&format!("get_orbit: sending the response failed: {e:?}"));
-                }
-            }
-            Err(e) => log.warn(&format!("get_orbit: bad request: {e:?}")),
+    let server = Arc::new(server);
+    let (tx, mut rx) = mpsc::channel(REQUEST_QUEUE);
+    tokio::spawn(receive_orbit_requests(Arc::clone(&server), tx, log.clone()));
+    while let Some((id, req)) = rx.recv().await {
+        let cur = current.read().ok().and_then(|c| c.clone());
+        let speed = req.speed;
+        let rev = cur.as_ref().map_or(0, |c| c.job.revision);
+        let resp = tokio::task::spawn_blocking(move || answer(cur.as_deref(), &req))
+            .await
+            .unwrap_or_else(|e| GetOrbitResponse::failure(rev, format!("internal error: {e}")));
+        if !resp.success {
+            log.info(&format!(
+                "get_orbit at {speed} m/s refused: {}",
+                resp.message
+            ));
+        }
+        if let Err(e) = server.async_send_response(id, resp).await {
+            log.warn(&format!("get_orbit: sending the response failed: {e:?}"));
         }
     }
 }
