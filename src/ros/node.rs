@@ -600,6 +600,9 @@ async fn receive_orbit_requests(
 /// [`receive_orbit_requests`] stop draining the DDS reader.
 const REQUEST_QUEUE: usize = 1024;
 
+/// Answers queued `~/get_orbit` requests, in arrival order, up to one per free core at a time
+/// (each answer is Newton shooting on a blocking thread, never on the DDS spinner): a slow
+/// request (many samples) holds up one core, not every other client.
 async fn serve_orbits(
     server: Server<GetOrbitRequest, GetOrbitResponse>,
     current: Shared,
@@ -608,22 +611,31 @@ async fn serve_orbits(
     let server = Arc::new(server);
     let (tx, mut rx) = mpsc::channel(REQUEST_QUEUE);
     tokio::spawn(receive_orbit_requests(Arc::clone(&server), tx, log.clone()));
+    let cores = Arc::new(tokio::sync::Semaphore::new(crate::parallel::free_cores()));
     while let Some((id, req)) = rx.recv().await {
+        // the next request starts only when a core is free: requests start in arrival order
+        let Ok(permit) = Arc::clone(&cores).acquire_owned().await else {
+            return;
+        };
         let cur = current.read().ok().and_then(|c| c.clone());
-        let speed = req.speed;
-        let rev = cur.as_ref().map_or(0, |c| c.job.revision);
-        let resp = tokio::task::spawn_blocking(move || answer(cur.as_deref(), &req))
-            .await
-            .unwrap_or_else(|e| GetOrbitResponse::failure(rev, format!("internal error: {e}")));
-        if !resp.success {
-            log.info(&format!(
-                "get_orbit at {speed} m/s refused: {}",
-                resp.message
-            ));
-        }
-        if let Err(e) = server.async_send_response(id, resp).await {
-            log.warn(&format!("get_orbit: sending the response failed: {e:?}"));
-        }
+        let (server, log) = (Arc::clone(&server), log.clone());
+        tokio::spawn(async move {
+            let _permit = permit;
+            let speed = req.speed;
+            let rev = cur.as_ref().map_or(0, |c| c.job.revision);
+            let resp = tokio::task::spawn_blocking(move || answer(cur.as_deref(), &req))
+                .await
+                .unwrap_or_else(|e| GetOrbitResponse::failure(rev, format!("internal error: {e}")));
+            if !resp.success {
+                log.info(&format!(
+                    "get_orbit at {speed} m/s refused: {}",
+                    resp.message
+                ));
+            }
+            if let Err(e) = server.async_send_response(id, resp).await {
+                log.warn(&format!("get_orbit: sending the response failed: {e:?}"));
+            }
+        });
     }
 }
 
