@@ -85,6 +85,11 @@ pub mod limits {
     pub const STEPS_PER_PERIOD: (usize, usize) = (16, 100_000);
     /// Most samples in a time series or an orbit.
     pub const MAX_SAMPLES: usize = 100_000;
+    /// Largest `~/get_orbit` answer (bytes of CDR): below RustDDS's 64 kB fragmentation
+    /// threshold, because a fragmented reply from RustDDS 0.15 never reaches a Fast DDS client
+    /// (measured: 1500 samples, 60 kB, arrive in 6 ms; 1700 samples, 68 kB, never). Requests
+    /// for more samples are answered with as many as fit, and the answer says so.
+    pub const MAX_SERVICE_REPLY_BYTES: usize = 60_000;
     /// Longest simulated time series (s).
     pub const MAX_SIMULATION_DURATION: f64 = 3600.0;
 }

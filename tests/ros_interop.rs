@@ -425,20 +425,24 @@ fn get_orbit_answers_at_several_speeds_like_the_cli_and_refuses_bad_requests() {
         ("3.0", 10, "below the critical speed"),
         ("50.0", 10, "branch covers"),
         ("3.3", 1, "samples"),
-        ("3.3", 1_000_000, "samples"),
         // zero, infinite and enormous speeds; the largest sample count a request can carry
         ("0.0", 10, "positive"),
         ("-0.0", 10, "positive"),
         ("inf", 10, "finite"),
         ("-inf", 10, "finite"),
         ("1e300", 10, "branch covers"),
-        ("3.3", u32::MAX, "or 2 to 100000"),
     ];
+    // huge sample counts (up to the largest a request can carry) are capped, and the answer
+    // says so
+    let capped = [("3.3", 1_000_000u32), ("3.4", u32::MAX)];
     let mut args = vec!["orbit".to_string(), "/hopf_wheelset".to_string()];
     for (v, n) in good {
         args.push(format!("{n}@{v}"));
     }
     for (v, n, _) in bad {
+        args.push(format!("{n}@{v}"));
+    }
+    for (v, n) in capped {
         args.push(format!("{n}@{v}"));
     }
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
@@ -470,6 +474,24 @@ fn get_orbit_answers_at_several_speeds_like_the_cli_and_refuses_bad_requests() {
             "{v} m/s, {n} samples: `{m}` should say `{why}`"
         );
         assert!(r["orbits"].as_array().unwrap().is_empty());
+    }
+    // capped to what fits one unfragmented DDS message (60 kB: about 1440 samples for one
+    // orbit; a fragmented reply from RustDDS never reaches a Fast DDS client), and delivered
+    for (i, (v, n)) in capped.iter().enumerate() {
+        let r = &resp[good.len() + bad.len() + i];
+        assert_eq!(r["success"], Value::Bool(true), "{v} m/s: {}", r["message"]);
+        let m = r["message"].as_str().unwrap();
+        let key = format!("sample_count {n} capped to ");
+        let cap: usize = m
+            .split(&key)
+            .nth(1)
+            .and_then(|rest| rest.split(':').next())
+            .and_then(|c| c.parse().ok())
+            .unwrap_or_else(|| panic!("`{m}` should say `{key}N`"));
+        assert!((1000..=1500).contains(&cap), "{m}");
+        for o in r["orbits"].as_array().unwrap() {
+            assert_eq!(o["samples"].as_array().unwrap().len(), cap);
+        }
     }
     // the node is still there and still right after the refusals
     let again = peer(&node, &["orbit", "/hopf_wheelset", "50@3.3"]);

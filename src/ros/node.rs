@@ -543,13 +543,27 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
             )
         }
     };
-    let n = usize::try_from(req.sample_count).unwrap_or(usize::MAX);
+    let asked = usize::try_from(req.sample_count).unwrap_or(usize::MAX);
+    let n = if asked == 0 {
+        0
+    } else {
+        // as many samples as fit one unfragmented answer, for however many orbits there are
+        match continuation::orbits_at_speed(&c.job.config, branch, req.speed, 0) {
+            Ok(o) => asked.min(samples_that_fit(o.len())),
+            Err(e) => return GetOrbitResponse::failure(rev, e),
+        }
+    };
+    let capped = if asked > n {
+        format!(" (sample_count {asked} capped to {n}: the most one answer carries)")
+    } else {
+        String::new()
+    };
     match continuation::orbits_at_speed(&c.job.config, branch, req.speed, n) {
         Err(e) => GetOrbitResponse::failure(rev, e),
         Ok(orbits) => GetOrbitResponse {
             success: true,
             message: format!(
-                "{} orbit{} at V = {} m/s: {}",
+                "{} orbit{} at V = {} m/s{capped}: {}",
                 orbits.len(),
                 if orbits.len() == 1 { "" } else { "s" },
                 req.speed,
@@ -567,6 +581,20 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
             parameters_revision: rev,
             orbits: orbits.iter().map(messages::Orbit::from).collect(),
         },
+    }
+}
+
+/// Samples per orbit that keep an answer with `orbits` orbits within
+/// [`crate::config::limits::MAX_SERVICE_REPLY_BYTES`]: a sample is 40 bytes of CDR, an orbit's
+/// other fields about 250, the message and the rest of the response under 2 kB.
+fn samples_that_fit(orbits: usize) -> usize {
+    use crate::config::limits::MAX_SERVICE_REPLY_BYTES;
+    let k = orbits.max(1);
+    let n = MAX_SERVICE_REPLY_BYTES.saturating_sub(2048 + 256 * k) / (40 * k);
+    if n < 2 {
+        0
+    } else {
+        n
     }
 }
 
@@ -642,6 +670,62 @@ async fn serve_orbits(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_capped_answer_fits_one_unfragmented_message() {
+        use crate::config::limits::MAX_SERVICE_REPLY_BYTES;
+        let cfg = crate::config::Config::default();
+        let h = hopf::analyse(&cfg.wheelset).unwrap();
+        let b = crate::continuation::continued_branch(&cfg, &h).unwrap();
+        let cur = Current {
+            job: Job {
+                revision: 3,
+                config: cfg,
+            },
+            continued: Ok(b),
+        };
+        let req = GetOrbitRequest {
+            speed: 5.0,
+            sample_count: u32::MAX,
+        };
+        let r = answer(Some(&cur), &req);
+        assert!(r.success, "{}", r.message);
+        let n = r.orbits[0].samples.len();
+        assert!(n > 1000, "{n} samples");
+        assert!(
+            r.message.contains(&format!("capped to {n}")),
+            "{}",
+            r.message
+        );
+        // the reply as it goes on the wire (CDR, little endian), without its 24-byte header
+        let mut bytes = Vec::new();
+        ros2_client::dds::rustdds::serialization::to_writer_with_rep_id(
+            &mut bytes,
+            &r,
+            ros2_client::dds::rustdds::RepresentationIdentifier::CDR_LE,
+        )
+        .unwrap();
+        assert!(
+            bytes.len() <= MAX_SERVICE_REPLY_BYTES,
+            "{} bytes",
+            bytes.len()
+        );
+        assert!(
+            bytes.len() > MAX_SERVICE_REPLY_BYTES / 2,
+            "{} bytes",
+            bytes.len()
+        );
+        // a request within the cap is served as asked
+        let r = answer(
+            Some(&cur),
+            &GetOrbitRequest {
+                speed: 5.0,
+                sample_count: 64,
+            },
+        );
+        assert_eq!(r.orbits[0].samples.len(), 64);
+        assert!(!r.message.contains("capped"));
+    }
 
     #[test]
     fn names_follow_rcl() {
