@@ -133,7 +133,8 @@ pub fn load_config(file: Option<&std::path::Path>, sets: &[String]) -> Result<Co
     let mut cfg = Config::default();
     if let Some(path) = file {
         let vals = params_file::load_file(path, "/", NODE_NAME).map_err(|e| e.to_string())?;
-        for (n, v) in &vals {
+        // a `ros2 param dump` of the node carries `use_sim_time`, which the node skips too
+        for (n, v) in vals.iter().filter(|(n, _)| n != params_file::USE_SIM_TIME) {
             params_file::apply(&mut cfg, n, v).map_err(|e| format!("{}: {e}", path.display()))?;
         }
     }

@@ -237,6 +237,10 @@ fn flatten(
     Ok(())
 }
 
+/// The parameter every ROS 2 node has (ros2-client declares it). `ros2 param dump` writes it,
+/// so a dumped file carries it; this node runs on wall-clock time and skips it.
+pub const USE_SIM_TIME: &str = "use_sim_time";
+
 /// Reads a parameter file from disk (see [`parse_ros_params`]).
 pub fn load_file(
     path: &std::path::Path,

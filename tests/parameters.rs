@@ -376,3 +376,34 @@ fn cases_run_in_parallel_and_equal_the_single_case_branch() {
     assert_eq!(code, 2);
     assert!(err.contains("`mass`") && out.is_empty(), "{err}");
 }
+
+#[test]
+fn a_ros2_param_dump_of_the_node_is_a_cli_parameter_file() {
+    // what `ros2 param dump /hopf_wheelset` writes: the node's full name, and `use_sim_time`
+    // (every ROS 2 node has it; the node and the CLI both skip it)
+    let dir = std::env::temp_dir().join(format!("hopf-dump-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let dump = dir.join("dump.yaml");
+    std::fs::write(
+        &dump,
+        "/hopf_wheelset:\n  ros__parameters:\n    h3: 20.7\n    epsilon_points: 7\n    use_sim_time: false\n",
+    )
+    .unwrap();
+    let (code, from_file, err) = cli(&["hopf", "--json", "--params", dump.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let (code, from_p, err) = cli(&["hopf", "--json", "-p", "h3=20.7"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(from_file, from_p);
+    let (_, default, _) = cli(&["hopf", "--json"]);
+    assert_ne!(from_file, default, "h3 from the file was not applied");
+    // a misspelt name is still refused with the name
+    std::fs::write(
+        &dump,
+        "/hopf_wheelset:\n  ros__parameters:\n    use_sim_tme: false\n",
+    )
+    .unwrap();
+    let (code, _, err) = cli(&["hopf", "--params", dump.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(err.contains("use_sim_tme"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

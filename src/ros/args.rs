@@ -4,15 +4,12 @@
 //! the CLI's `--params` and `-p`.
 
 use crate::config::Config;
-use crate::params_file::{self, ParamValue};
+use crate::params_file::{self, ParamValue, USE_SIM_TIME};
 use std::fmt;
 use std::path::PathBuf;
 
 /// Default node name.
 pub const DEFAULT_NODE_NAME: &str = "hopf_wheelset";
-
-/// The parameter every ROS 2 node has (declared by ros2-client itself).
-const USE_SIM_TIME: &str = "use_sim_time";
 
 /// One parameter source, in command-line order (later ones override earlier ones, as in rcl).
 #[derive(Debug, Clone, PartialEq)]
