@@ -18,7 +18,7 @@ hopf_wheelset:
     epsilon_points: 25  # number of epsilon values in the sweep [1]
     weber_tolerance: 1e-11  # relative convergence tolerance of Weber's iteration (44) [1]
     weber_max_iterations: 200  # cap on Weber iterations per epsilon [1]
-    steps_per_period: 400  # Radau IIA steps per period in each initial-value problem [1]
+    steps_per_period: 400  # Radau IIA steps per period: Weber's sweep, orbits at a speed, simulation [1]
     simulation_speed: 3.3  # forward speed of the simulated time series [m/s]
     simulation_duration: 60.0  # length of the simulated time series [s]
     simulation_samples: 600  # number of samples of the simulated time series [1]

@@ -2,7 +2,7 @@
 # scripts/bench-node.sh [--quick] [bench_node.py options] -- node-side benchmark: time from the
 # node's start to the first latched ~/branch at an rclpy subscriber, ~/get_orbit round trips from
 # an rclpy client (p50/p90/p99/max), the node's VmRSS, SIGTERM to exit. Prints a table; no time
-# targets. --quick (CI): one node start, 50 calls, about 10 s. Default: 5 starts x 200 calls.
+# targets. --quick (CI): one node start, 50 calls, a few seconds. Default: 5 starts x 200 calls.
 #
 # Runs the node and the rclpy peer (scripts/setup-peer.sh, into .peer/) inside a loopback-only
 # network namespace (scripts/netns-run.sh): no DDS traffic leaves the machine.

@@ -18,7 +18,7 @@ pub const NODE_NAME: &str = "hopf_wheelset";
 #[command(
     name = "hopf-wheelset",
     version,
-    about = "Hopf bifurcation (hunting) of a railway wheelset: critical speed, Weber's branch of periodic orbits, simulation",
+    about = "Hopf bifurcation (hunting) of a railway wheelset: critical speed, Weber's branch and the continued branch of periodic orbits with Floquet multipliers, the orbit at a speed, simulation, figures, and a ROS 2 node",
     long_about = None
 )]
 struct Cli {
@@ -51,18 +51,20 @@ enum Command {
         method: Option<String>,
     },
     /// The periodic orbit at a forward speed, solved exactly there (Newton shooting from the
-    /// neighbouring branch points), with Floquet multipliers and samples over one period.
+    /// neighbouring points of the continued branch; several orbits past a fold), with Floquet
+    /// multipliers and samples over one period (--csv: the samples, so it needs --samples N).
     Orbit {
         #[command(flatten)]
         common: Common,
         /// Forward speed V (m/s).
         #[arg(long, allow_negative_numbers = true)]
         speed: f64,
-        /// Samples over one period (0: none).
+        /// Samples over one period: 0 (none) or 2 to 100000.
         #[arg(long, default_value_t = 0)]
         samples: usize,
     },
-    /// Direct simulation at the `simulation_speed` (override with -p simulation_speed=…).
+    /// Direct simulation at the `simulation_speed` (override with -p simulation_speed=…); CSV by
+    /// default, or --json.
     Simulate(Common),
     /// Figures: the paper's Figures 1–7 for its six cases (or the given parameters), the
     /// Floquet multiplier against speed, and a time series below and above V0.
@@ -86,7 +88,7 @@ enum Command {
         #[arg(long)]
         data: bool,
     },
-    /// Several cases at once (default: the paper's six), on the free cores: the Hopf point and
+    /// Several cases at once (default: the paper's six), on every available core: the Hopf point and
     /// the continued branch of each, one summary row per case (`--json`: the full branches).
     Cases {
         /// ROS 2 parameter files, one case each (default: the paper's six cases, eq. 77).
@@ -94,14 +96,15 @@ enum Command {
         /// Override one parameter in every case, `name=value` (repeatable).
         #[arg(short = 'p', value_name = "NAME=VALUE")]
         set: Vec<String>,
-        /// Threads (0: every free core).
+        /// Threads (0: every available core).
         #[arg(long, default_value_t = 0)]
         threads: usize,
         /// JSON on stdout: per case its label, Hopf point, continued branch and solver time.
         #[arg(long)]
         json: bool,
     },
-    /// Print the parameters (names, units, values, meanings) after --params and -p.
+    /// Print the parameters (names, units, values, meanings) after --params and -p (--json: the
+    /// values only).
     Params {
         #[command(flatten)]
         common: Common,
@@ -228,7 +231,8 @@ fn run(cli: Cli) -> Result<(), String> {
             } else {
                 print!("{}", branch_table(&branch));
             }
-            if let Some(stop) = &branch.stopped {
+            // the table ends with it already; JSON (`stopped`) and CSV also get it on stderr
+            if let Some(stop) = branch.stopped.as_ref().filter(|_| c.json || c.csv) {
                 eprintln!("note: {stop}");
             }
             Ok(())
@@ -244,6 +248,12 @@ fn run(cli: Cli) -> Result<(), String> {
             speed,
             samples,
         } => {
+            if c.csv && samples == 0 {
+                return Err(
+                    "orbit --csv writes the samples over one period: give --samples N (2 to 100000), or use --json or the table for the numbers"
+                        .into(),
+                );
+            }
             let cfg = load_config(c.params.as_deref(), &c.set)?;
             let h = hopf::analyse(&cfg.wheelset).map_err(|e| e.to_string())?;
             orbit::check_request(&h, speed, samples)?;
@@ -519,7 +529,7 @@ fn run_continuation(cfg: &Config, h: &HopfPoint, c: &Common) -> Result<(), Strin
         }
     } else {
         println!(
-            "Continued branch: V0 = {:.4} m/s, {} points, {} steps tried, {} Newton iterations, end: {:?}",
+            "Continued branch: V0 = {:.4} m/s, {} points, {} steps tried, {} Newton iterations, end: {}",
             h.critical_speed,
             br.points.len(),
             br.steps_tried,

@@ -87,8 +87,9 @@ pub mod limits {
     pub const MAX_SAMPLES: usize = 100_000;
     /// Largest `~/get_orbit` answer (bytes of CDR): below RustDDS's 64 kB fragmentation
     /// threshold, because a fragmented reply from RustDDS 0.15 never reaches a Fast DDS client
-    /// (measured: 1500 samples, 60 kB, arrive in 6 ms; 1700 samples, 68 kB, never). Requests
-    /// for more samples are answered with as many as fit, and the answer says so.
+    /// (measured: 1500 samples, about 62 kB, arrive in 6 ms; 1700 samples, about 70 kB,
+    /// never). Requests for more samples are answered with as many as fit, and the answer says
+    /// so.
     pub const MAX_SERVICE_REPLY_BYTES: usize = 60_000;
     /// Longest simulated time series (s).
     pub const MAX_SIMULATION_DURATION: f64 = 3600.0;
@@ -192,7 +193,7 @@ pub const PARAMS: &[ParamSpec] = &[
     spec!(
         "steps_per_period",
         "1",
-        "Radau IIA steps per period in each initial-value problem",
+        "Radau IIA steps per period: Weber's sweep, orbits at a speed, simulation",
         int
     ),
     spec!(

@@ -130,6 +130,19 @@ pub enum EndReason {
     Cancelled,
 }
 
+impl std::fmt::Display for EndReason {
+    /// The JSON name (`max_speed_ratio`, …), with the reason for `step_too_small`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::MaxSpeedRatio => f.write_str("max_speed_ratio"),
+            Self::MaxLateralAmplitude => f.write_str("max_lateral_amplitude"),
+            Self::MaxPoints => f.write_str("max_points"),
+            Self::StepTooSmall(why) => write!(f, "step_too_small ({why})"),
+            Self::Cancelled => f.write_str("cancelled"),
+        }
+    }
+}
+
 /// The continued branch.
 #[derive(Debug, Clone, Serialize)]
 pub struct ContinuationBranch {

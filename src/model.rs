@@ -26,7 +26,9 @@ pub type Mat4 = Matrix4<f64>;
 ///
 /// `a`, `h1`, `h3`, `p1`, `p3` are in s⁻² (the paper's "dimension of sec⁻²"), `rho`, `sigma` and
 /// `k` are dimensionless. The vehicle quantities (SI) turn the reciprocal speed `Γ` into a forward
-/// speed `V = f·k/(m·Γ)`; `semi_gauge` also turns the nondimensional `z` into metres.
+/// speed `V = f·k/(m·Γ)`; `semi_gauge` `b` is the unit of `z = y/b`. `semi_gauge`,
+/// `wheel_radius` and `axle_load` are kept for the record (the profile coefficients are given
+/// directly, as in the paper's section 5) and used by no computation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WheelsetParams {
     /// `A = f·k/(m·b)`, creep stiffness of the yaw–lateral coupling (s⁻²).

@@ -295,8 +295,9 @@ pub struct Orbit {
     pub yaw_amplitude: f64,
     /// `max|θ̇|` (rad/s).
     pub yaw_rate_amplitude: f64,
-    /// The non-trivial Floquet multiplier with the largest modulus (dimensionless).
-    #[serde(serialize_with = "crate::hopf::serialize_complex")]
+    /// The non-trivial Floquet multiplier with the largest modulus (dimensionless): a number
+    /// if real, else `{"re", "im"}` in JSON (as on the branches).
+    #[serde(serialize_with = "crate::hopf::serialize_multiplier")]
     pub floquet_multiplier: num_complex::Complex64,
     /// All four Floquet multipliers (eigenvalues of the monodromy matrix), trivial one first.
     #[serde(serialize_with = "crate::hopf::serialize_complex4")]

@@ -26,8 +26,8 @@ pub struct TimeSeries {
 }
 
 /// Simulates from `x0` at `speed` (m/s) for `duration` (s), returning `samples` samples. The
-/// Radau step is at most `T_ref/steps_per_period` with `T_ref = 2π/√h1` (about the hunting
-/// period), so accuracy matches the branch computation.
+/// Radau step is at most `T_ref/steps_per_period` with `T_ref = 2π/√h1` (the period of the
+/// undamped lateral oscillation, 1.95 s for the paper's values; the hunting period is longer), so accuracy matches the branch computation.
 pub fn simulate_from(
     config: &Config,
     x0: &State,

@@ -207,6 +207,10 @@ fn the_cli_refuses_bad_input_with_the_rule_and_never_panics() {
             "cannot read parameter file",
         ),
         (&["hopf", "--params", "Cargo.toml"], "parameter file"),
+        (
+            &["orbit", "--speed", "3.4", "--csv"],
+            "orbit --csv writes the samples over one period: give --samples N",
+        ),
     ];
     for (args, words) in cases {
         let (code, out, err) = cli(args);
@@ -219,20 +223,44 @@ fn the_cli_refuses_bad_input_with_the_rule_and_never_panics() {
 
 #[test]
 fn the_cli_prints_json_with_the_documented_keys() {
+    // exactly the keys the README's "JSON keys" lists, in each output
+    fn keys(v: &serde_json::Value) -> Vec<String> {
+        let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+        k.sort();
+        k
+    }
+    fn documented(k: &[&str]) -> Vec<String> {
+        let mut k: Vec<String> = k.iter().map(|s| s.to_string()).collect();
+        k.sort();
+        k
+    }
+    const AMPLITUDES: [&str; 4] = [
+        "lateral_amplitude",
+        "lateral_velocity_amplitude",
+        "yaw_amplitude",
+        "yaw_rate_amplitude",
+    ];
     let (code, out, err) = cli(&["hopf", "--json"]);
     assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    for k in [
+    let hopf: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let hopf_keys = [
         "gamma0",
         "beta",
         "period0",
         "critical_speed",
         "alpha_prime",
+        "beta_prime",
+        "eigenvalues",
+        "c1",
+        "criterion_64",
+        "p3_bound_ratio",
+        "p3_bound_upper",
         "first_lyapunov",
         "supercritical",
-    ] {
-        assert!(v.get(k).is_some(), "hopf key {k}");
-    }
+        "eta0",
+        "lateral_amplitude_per_epsilon",
+    ];
+    assert_eq!(keys(&hopf), documented(&hopf_keys));
     let (code, out, err) = cli(&[
         "branch",
         "--json",
@@ -245,26 +273,93 @@ fn the_cli_prints_json_with_the_documented_keys() {
     ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(keys(&v), documented(&["hopf", "points", "stopped"]));
+    assert_eq!(keys(&v["hopf"]), documented(&hopf_keys));
     assert!(v["hopf"]["critical_speed"].as_f64().unwrap() > 3.0);
     let pts = v["points"].as_array().unwrap();
     assert_eq!(pts.len(), 5);
-    for k in [
+    let common = [
         "epsilon",
         "mu",
         "gamma",
         "gamma_ratio",
         "speed",
         "period",
-        "lateral_amplitude",
-        "lateral_velocity_amplitude",
-        "yaw_amplitude",
-        "yaw_rate_amplitude",
         "iterations",
         "converged",
         "residual",
+        "floquet_multiplier",
+        "multipliers",
+        "stable",
+        "initial_state",
+    ];
+    let weber: Vec<&str> = common
+        .iter()
+        .chain(&AMPLITUDES)
+        .chain(&["contraction_rate", "w", "eta", "p_correction"])
+        .copied()
+        .collect();
+    assert_eq!(keys(&pts[0]), documented(&weber));
+    let (code, out, err) = cli(&["branch", "--method", "continuation", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let c: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(
+        keys(&c),
+        documented(&[
+            "hopf",
+            "points",
+            "special_points",
+            "end",
+            "steps_tried",
+            "newton_iterations"
+        ])
+    );
+    let continued: Vec<&str> = common
+        .iter()
+        .chain(&AMPLITUDES)
+        .chain(&["step", "tangent_gamma"])
+        .copied()
+        .collect();
+    assert_eq!(keys(&c["points"][0]), documented(&continued));
+    let (code, out, err) = cli(&["orbit", "--speed", "3.4", "--samples", "4", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let o: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(keys(&o), documented(&["hopf", "orbits"]));
+    let orbit: Vec<&str> = [
+        "speed",
+        "gamma",
+        "gamma_ratio",
+        "epsilon",
+        "period",
+        "floquet_multiplier",
+        "multipliers",
+        "stable",
+        "initial_state",
+        "iterations",
+        "residual",
+        "samples",
+    ]
+    .iter()
+    .chain(&AMPLITUDES)
+    .copied()
+    .collect();
+    assert_eq!(keys(&o["orbits"][0]), documented(&orbit));
+    assert_eq!(
+        keys(&o["orbits"][0]["samples"][0]),
+        documented(&["t", "z", "z_dot", "theta", "theta_dot"])
+    );
+    // a real multiplier is a number in every output, the four multipliers always {re, im}
+    for m in [
+        &pts[0]["floquet_multiplier"],
+        &c["points"][0]["floquet_multiplier"],
+        &o["orbits"][0]["floquet_multiplier"],
     ] {
-        assert!(pts[0].get(k).is_some(), "branch point key {k}");
+        assert!(m.is_number(), "{m}");
     }
+    assert_eq!(
+        keys(&o["orbits"][0]["multipliers"][0]),
+        documented(&["re", "im"])
+    );
     // the JSON numbers are the library's numbers
     let p = WheelsetParams::paper_case(5.0, 0.0);
     let h = analyse(&p).unwrap();
@@ -321,8 +416,9 @@ fn a_sweep_or_simulation_that_blows_up_stops_with_a_clear_status() {
     )
     .unwrap_err();
     assert!(e.contains("failed after t ="), "{e}");
-    // and through the CLI: a note on stderr, exit 0 with the points that converged (none here)
-    let (code, _out, err) = cli(&[
+    // and through the CLI: exit 0 with the points that converged (none here), the reason as
+    // the table's last line, and for JSON as `stopped` with a note on stderr
+    let (code, out, err) = cli(&[
         "branch",
         "-p",
         "h3=-1000",
@@ -334,8 +430,36 @@ fn a_sweep_or_simulation_that_blows_up_stops_with_a_clear_status() {
         "epsilon_points=20",
     ]);
     assert_eq!(code, 0);
-    assert!(err.contains("initial-value problem (45) failed"), "{err}");
-    assert!(!err.contains("panicked"));
+    let last = out.lines().last().unwrap_or_default();
+    assert!(last.contains("initial-value problem (45) failed"), "{out}");
+    assert!(
+        !err.contains("panicked") && !err.contains("(45) failed"),
+        "{err}"
+    );
+    let (code, out, err) = cli(&[
+        "branch",
+        "--json",
+        "-p",
+        "h3=-1000",
+        "-p",
+        "p3=300",
+        "-p",
+        "epsilon_max=2",
+        "-p",
+        "epsilon_points=20",
+    ]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let stopped = &v["stopped"];
+    assert_eq!(stopped["epsilon"].as_f64(), Some(0.1), "{stopped}");
+    let why = stopped["reason"]["Integration"]
+        .as_str()
+        .unwrap_or_default();
+    assert!(why.contains("Radau IIA"), "{stopped}");
+    assert!(
+        err.contains("note: ") && err.contains("(45) failed"),
+        "{err}"
+    );
 }
 
 #[test]

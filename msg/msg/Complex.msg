@@ -1,3 +1,3 @@
-# A complex number re + i im (an eigenvalue, in 1/s).
+# A complex number re + i im: an eigenvalue (1/s) or a Floquet multiplier (dimensionless).
 float64 re
 float64 im

@@ -2,7 +2,7 @@
 # in Gamma, started from Weber's first points). Same names as the points of
 # `hopf-wheelset branch --method continuation --json`.
 
-float64 epsilon                 # Weber's amplitude parameter eps = p's of the orbit (dimensionless)
+float64 epsilon                 # Weber's amplitude parameter eps = p^T s (s: the orbit's initial state, p: Weber's unit direction; dimensionless)
 float64 mu                      # mu = Gamma - Gamma0 (1/s)
 float64 gamma                   # reciprocal speed Gamma (1/s)
 float64 gamma_ratio             # Gamma/Gamma0 = V0/V (dimensionless)

@@ -1,6 +1,8 @@
 # Direct simulation of the wheelset at one forward speed (parameter simulation_speed), from a
 # small lateral disturbance z(0) = simulation_initial_z: it decays below the critical speed and
-# grows onto the hunting limit cycle above it. Same names as `hopf-wheelset simulate --json`.
+# grows onto the hunting limit cycle above it. Near V0 both are very slow (rate alpha' mu, about
+# 1e-5 1/s at the default 3.3 m/s): the default 60 s looks like a constant-amplitude oscillation.
+# Same names as `hopf-wheelset simulate --json`.
 
 std_msgs/Header header          # stamp: when the simulation finished
 uint32 parameters_revision      # parameter set of the computation (see HopfPoint)

@@ -60,13 +60,13 @@ impl Header {
     }
 }
 
-/// `hopf_wheelset_msgs/Complex`: an eigenvalue (1/s).
+/// `hopf_wheelset_msgs/Complex`: an eigenvalue (1/s) or a Floquet multiplier (dimensionless).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename = "Complex")]
 pub struct Complex {
-    /// Real part (1/s).
+    /// Real part (1/s for an eigenvalue, dimensionless for a multiplier).
     pub re: f64,
-    /// Imaginary part (1/s).
+    /// Imaginary part (same unit as `re`).
     pub im: f64,
 }
 

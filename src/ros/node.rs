@@ -48,7 +48,7 @@ pub const LATCHED_INTERVAL: Duration = Duration::from_millis(100);
 /// the process exits).
 pub const SHUTDOWN_GRACE: Duration = Duration::from_secs(1);
 
-/// QoS of `~/hopf_point`, `~/branch` and `~/time_series`: reliable, transient-local, keep last 1,
+/// QoS of `~/hopf_point`, `~/branch`, `~/time_series` and `~/continued_branch`: reliable, transient-local, keep last 1,
 /// so that a late subscriber (with transient-local durability) gets the current result.
 pub fn latched_qos() -> QosProfile {
     QosProfile::publisher_default()
@@ -135,7 +135,7 @@ pub fn run_node(argv: &[String]) -> Result<(), String> {
         .build()
         .map_err(|e| format!("cannot start the tokio runtime: {e}"))?;
     let result = rt.block_on(run(ros, domain, config, warnings));
-    // A computation still running on a blocking thread (a sweep cannot be cancelled) must not
+    // A computation still running on a blocking thread (only a newer parameter set cancels it) must not
     // hold up the exit after SIGINT/SIGTERM: dropping the runtime would wait for it to finish.
     rt.shutdown_timeout(SHUTDOWN_GRACE);
     result
