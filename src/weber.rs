@@ -187,8 +187,10 @@ pub struct BranchPoint {
     pub p_correction: f64,
 }
 
-/// Why Weber's iteration stopped at an ε without converging.
+/// Why Weber's iteration stopped at an ε without converging (in JSON by its snake_case name,
+/// e.g. `"diverged"` or `{"integration": "…"}`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Failure {
     /// The iteration diverged: successive updates grew (contraction rate ≥ 1).
     Diverged,

@@ -452,7 +452,7 @@ fn a_sweep_or_simulation_that_blows_up_stops_with_a_clear_status() {
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let stopped = &v["stopped"];
     assert_eq!(stopped["epsilon"].as_f64(), Some(0.1), "{stopped}");
-    let why = stopped["reason"]["Integration"]
+    let why = stopped["reason"]["integration"]
         .as_str()
         .unwrap_or_default();
     assert!(why.contains("Radau IIA"), "{stopped}");
