@@ -86,9 +86,10 @@ pub mod limits {
     /// Most samples in a time series or an orbit.
     pub const MAX_SAMPLES: usize = 100_000;
     /// Largest `~/get_orbit` answer (bytes of CDR): below RustDDS's 64 kB fragmentation
-    /// threshold, because a fragmented reply from RustDDS 0.15 never reaches a Fast DDS client
-    /// (measured: 1500 samples, about 62 kB, arrive in 6 ms; 1700 samples, about 70 kB,
-    /// never). Requests for more samples are answered with as many as fit, and the answer says
+    /// threshold, because a fragmented reply from RustDDS 0.15.1 never reaches a Fast DDS client
+    /// (RustDDS writes a stray byte into every DATA_FRAG with inline QoS, and a reply has
+    /// inline QoS: docs/decisions/get-orbit-reply-cap.md). Measured: 1500 samples, about 62 kB,
+    /// arrive in 6 ms; 1700 samples, about 70 kB, never. Requests for more samples are answered with as many as fit, and the answer says
     /// so.
     pub const MAX_SERVICE_REPLY_BYTES: usize = 60_000;
     /// Longest simulated time series (s).
