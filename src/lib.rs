@@ -20,6 +20,7 @@
 
 // Index loops mirror the paper's subscripts in the matrix code; iterator rewrites read worse.
 #![allow(clippy::needless_range_loop)]
+#![warn(missing_docs)]
 
 pub mod cli;
 pub mod config;

@@ -125,25 +125,47 @@ pub fn parameters_hash(config: &Config) -> u64 {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename = "HopfPoint")]
 pub struct HopfPoint {
+    /// stamp: when the computation finished
     pub header: Header,
+    /// 0 for the start-up set, +1 for every accepted parameter change
     pub parameters_revision: u32,
+    /// FNV-1a 64 of the parameter values (the little-endian bytes of each value's IEEE-754 bits, in
+    /// parameter_names order)
     pub parameters_hash: u64,
+    /// every node parameter, in `hopf-wheelset params` order
     pub parameter_names: Vec<String>,
+    /// their values (SI units as listed by `hopf-wheelset params`)
     pub parameter_values: Vec<f64>,
+    /// reciprocal speed at the bifurcation, Gamma0 (1/s)
     pub gamma0: f64,
+    /// angular frequency of the critical pair (rad/s)
     pub beta: f64,
+    /// period of the linear oscillation at onset, T0 = 2 pi/beta (s)
     pub period0: f64,
+    /// critical speed V0 = f k/(m Gamma0) (m/s)
     pub critical_speed: f64,
+    /// alpha' = Re delta'(0) = d Re(critical eigenvalue)/d mu at mu = Gamma - Gamma0 = 0, eq. (12)
+    /// (dimensionless); < 0: unstable above V0
     pub alpha_prime: f64,
+    /// beta' = Im delta'(0), eq. (12) (dimensionless)
     pub beta_prime: f64,
+    /// eigenvalues of A0 (1/s): i beta, -i beta, then the fast pair
     pub eigenvalues: [Complex; 4],
+    /// c1 of eq. (62) (dimensionless)
     pub c1: f64,
+    /// the paper's stability expression (64) (only its sign matters); > 0: stable orbits
     pub criterion_64: f64,
+    /// bound (76): p3 < p3_bound_ratio h3 (or > when p3_bound_upper is false)
     pub p3_bound_ratio: f64,
+    /// whether (76) is an upper bound on p3
     pub p3_bound_upper: bool,
+    /// first Lyapunov coefficient l1 (dimensionless); < 0: supercritical
     pub first_lyapunov: f64,
+    /// l1 < 0: stable orbits bifurcate at speeds above V0
     pub supercritical: bool,
+    /// leading-order mu(epsilon)/epsilon^2 predicted by l1 (1/s)
     pub eta0: f64,
+    /// leading-order max|z|/epsilon (dimensionless)
     pub lateral_amplitude_per_epsilon: f64,
 }
 impl Message for HopfPoint {}
@@ -183,29 +205,53 @@ impl HopfPoint {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename = "BranchPoint")]
 pub struct BranchPoint {
+    /// stamp: when this point was computed
     pub header: Header,
+    /// parameter set of the computation (see HopfPoint)
     pub parameters_revision: u32,
+    /// position in the sweep, from 0
     pub index: u32,
+    /// amplitude parameter epsilon (dimensionless)
     pub epsilon: f64,
+    /// mu = Gamma - Gamma0 (1/s)
     pub mu: f64,
+    /// reciprocal speed Gamma (1/s)
     pub gamma: f64,
+    /// Gamma/Gamma0 = V0/V (dimensionless)
     pub gamma_ratio: f64,
+    /// forward speed V (m/s)
     pub speed: f64,
+    /// period T (s)
     pub period: f64,
+    /// max|z| over one period (dimensionless, y/b)
     pub lateral_amplitude: f64,
+    /// max|dz/dt| (1/s)
     pub lateral_velocity_amplitude: f64,
+    /// max|theta| (rad)
     pub yaw_amplitude: f64,
+    /// max|dtheta/dt| (rad/s)
     pub yaw_rate_amplitude: f64,
+    /// iterations of Weber's scheme (44) used
     pub iterations: u32,
+    /// true for every reported point
     pub converged: bool,
+    /// final closure |x(T) - s|/|s| (dimensionless)
     pub residual: f64,
+    /// observed ratio of successive updates of the iteration
     pub contraction_rate: f64,
+    /// the non-trivial Floquet multiplier of largest modulus
     pub floquet_multiplier: Complex,
+    /// all four Floquet multipliers, the trivial one (= 1) first
     pub multipliers: [Complex; 4],
+    /// every non-trivial multiplier inside the unit circle
     pub stable: bool,
+    /// initial state s = (z, dz/dt, theta, dtheta/dt) of the orbit
     pub initial_state: [f64; 4],
+    /// w of eq. (37) (same units as the state)
     pub w: [f64; 4],
+    /// eta = mu/epsilon^2 (1/s)
     pub eta: f64,
+    /// P = (T - T0)/epsilon^2 (s)
     pub p_correction: f64,
 }
 impl Message for BranchPoint {}
@@ -247,12 +293,19 @@ impl BranchPoint {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename = "Branch")]
 pub struct Branch {
+    /// stamp: when the computation finished
     pub header: Header,
+    /// the Hopf point the branch starts from (with the parameter set)
     pub hopf: HopfPoint,
+    /// converged orbits, in increasing epsilon
     pub points: Vec<BranchPoint>,
+    /// true if Weber's iteration stopped converging before epsilon_max
     pub stopped: bool,
+    /// epsilon of the failed attempt (NaN when not stopped)
     pub stop_epsilon: f64,
+    /// why it stopped (empty when not stopped)
     pub stop_reason: String,
+    /// wall-clock time of the computation (s)
     pub compute_time: f64,
 }
 impl Message for Branch {}
@@ -286,24 +339,44 @@ impl Branch {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename = "ContinuationPoint")]
 pub struct ContinuationPoint {
+    /// Weber's amplitude parameter eps = p^T s (s: the orbit's initial state, p: Weber's unit
+    /// direction; dimensionless)
     pub epsilon: f64,
+    /// mu = Gamma - Gamma0 (1/s)
     pub mu: f64,
+    /// reciprocal speed Gamma (1/s)
     pub gamma: f64,
+    /// Gamma/Gamma0 = V0/V (dimensionless)
     pub gamma_ratio: f64,
+    /// forward speed V (m/s)
     pub speed: f64,
+    /// period T (s)
     pub period: f64,
+    /// max|z| over one period (dimensionless, y/b)
     pub lateral_amplitude: f64,
+    /// max|dz/dt| (1/s)
     pub lateral_velocity_amplitude: f64,
+    /// max|theta| (rad)
     pub yaw_amplitude: f64,
+    /// max|dtheta/dt| (rad/s)
     pub yaw_rate_amplitude: f64,
+    /// Newton iterations of the corrector
     pub iterations: u32,
+    /// true for every reported point
     pub converged: bool,
+    /// closure |x(T; s) - s|/|s| (dimensionless)
     pub residual: f64,
+    /// the non-trivial Floquet multiplier of largest modulus
     pub floquet_multiplier: Complex,
+    /// all four Floquet multipliers, the trivial one (= 1) first
     pub multipliers: [Complex; 4],
+    /// every non-trivial multiplier inside the unit circle
     pub stable: bool,
+    /// initial state (z, dz/dt, theta, dtheta/dt), z(0) = 0
     pub initial_state: [f64; 4],
+    /// arclength step that led to this point (scaled units)
     pub step: f64,
+    /// dGamma/ds of the unit tangent (scaled); a sign change marks a fold
     pub tangent_gamma: f64,
 }
 impl Message for ContinuationPoint {}
@@ -342,10 +415,15 @@ impl From<&continuation::ContinuationPoint> for ContinuationPoint {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename = "SpecialPoint")]
 pub struct SpecialPoint {
+    /// fold | branch_point | period_doubling | neimark_sacker
     pub kind: String,
+    /// index in ContinuedBranch.points of the point after the crossing
     pub index: u32,
+    /// estimated forward speed there (m/s, linear interpolation)
     pub speed: f64,
+    /// estimated max|z| there (dimensionless)
     pub lateral_amplitude: f64,
+    /// stability after the crossing
     pub stable_after: bool,
 }
 impl Message for SpecialPoint {}
@@ -375,14 +453,23 @@ impl From<&continuation::SpecialPoint> for SpecialPoint {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename = "ContinuedBranch")]
 pub struct ContinuedBranch {
+    /// stamp: when the computation finished
     pub header: Header,
+    /// the Hopf point (with the parameter set, see HopfPoint)
     pub hopf: HopfPoint,
+    /// the orbits, in order along the branch
     pub points: Vec<ContinuationPoint>,
+    /// folds and multiplier crossings
     pub special_points: Vec<SpecialPoint>,
+    /// why it ended: max_speed_ratio | max_lateral_amplitude | max_points | step_too_small
     pub end: String,
+    /// for step_too_small: what failed (empty otherwise)
     pub end_detail: String,
+    /// predictor-corrector steps tried (accepted and rejected)
     pub steps_tried: u32,
+    /// Newton iterations in all
     pub newton_iterations: u32,
+    /// wall-clock time of the continuation (s)
     pub compute_time: f64,
 }
 impl Message for ContinuedBranch {}
@@ -417,13 +504,21 @@ impl ContinuedBranch {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename = "TimeSeries")]
 pub struct TimeSeries {
+    /// stamp: when the simulation finished
     pub header: Header,
+    /// parameter set of the computation (see HopfPoint)
     pub parameters_revision: u32,
+    /// forward speed V (m/s)
     pub speed: f64,
+    /// reciprocal speed Gamma = f k/(m V) (1/s)
     pub gamma: f64,
+    /// simulated duration (s)
     pub duration: f64,
+    /// V0 of the same parameter set (m/s), for reference
     pub critical_speed: f64,
+    /// (z, dz/dt, theta, dtheta/dt) at t = 0
     pub initial_state: [f64; 4],
+    /// at t = duration i/(n - 1), i = 0 .. n-1
     pub samples: Vec<Sample>,
 }
 impl Message for TimeSeries {}
@@ -459,21 +554,37 @@ impl Message for GetOrbitRequest {}
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename = "Orbit")]
 pub struct Orbit {
+    /// forward speed V (m/s)
     pub speed: f64,
+    /// reciprocal speed Gamma = f k/(m V) (1/s)
     pub gamma: f64,
+    /// Gamma/Gamma0 = V0/V (dimensionless)
     pub gamma_ratio: f64,
+    /// Weber's amplitude parameter of the orbit (dimensionless)
     pub epsilon: f64,
+    /// period T (s)
     pub period: f64,
+    /// max|z| (dimensionless, y/b)
     pub lateral_amplitude: f64,
+    /// max|dz/dt| (1/s)
     pub lateral_velocity_amplitude: f64,
+    /// max|theta| (rad)
     pub yaw_amplitude: f64,
+    /// max|dtheta/dt| (rad/s)
     pub yaw_rate_amplitude: f64,
+    /// the non-trivial Floquet multiplier of largest modulus
     pub floquet_multiplier: Complex,
+    /// all four Floquet multipliers, the trivial one (= 1) first
     pub multipliers: [Complex; 4],
+    /// every non-trivial multiplier inside the unit circle: a wheelset settles on it
     pub stable: bool,
+    /// initial state (z, dz/dt, theta, dtheta/dt), z(0) = 0
     pub initial_state: [f64; 4],
+    /// Newton iterations of the shooting
     pub iterations: u32,
+    /// closure |x(T; s) - s|/|s| (dimensionless)
     pub residual: f64,
+    /// z, dz/dt, theta, dtheta/dt over one period, t from 0
     pub samples: Vec<Sample>,
 }
 impl Message for Orbit {}
@@ -505,9 +616,13 @@ impl From<&orbit::Orbit> for Orbit {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename = "GetOrbit_Response")]
 pub struct GetOrbitResponse {
+    /// false: no orbit (bad request, outside the branch, ...); message says why
     pub success: bool,
+    /// why it failed, or a one-line summary
     pub message: String,
+    /// parameter set of the branch used (see HopfPoint)
     pub parameters_revision: u32,
+    /// the orbits at that speed, in order along the branch (empty on failure)
     pub orbits: Vec<Orbit>,
 }
 impl Message for GetOrbitResponse {}

@@ -16,7 +16,7 @@
 //!   continued branch of the last finished computation; every bad request gets
 //!   `success = false` and the reason. A task of its own takes the requests out of the DDS
 //!   reader the moment they arrive and queues them in arrival order (see
-//!   [`receive_orbit_requests`]: RustDDS drops samples a reader leaves untaken too long).
+//!   `receive_orbit_requests`: RustDDS drops samples a reader leaves untaken too long).
 
 use super::args::{self, RosArgs};
 use super::messages::{
