@@ -608,9 +608,148 @@ pub fn continued_branch_until(
     )
 }
 
+/// Where `u` lies along the chord from `ua` to `ub`: `(θ, distance from the chord)`, both in
+/// units of the chord's length.
+fn along_chord(u: &V6, ua: &V6, ub: &V6) -> (f64, f64) {
+    let d = ub - ua;
+    let len2 = d.norm_squared();
+    let theta = (u - ua).dot(&d) / len2;
+    let off = (u - ua - d * theta).norm() / len2.sqrt();
+    (theta, off)
+}
+
+/// The orbit at `Γ = gamma` between the neighbouring branch points `a` and `b` (`t`: where
+/// `gamma` lies between theirs, linearly).
+///
+/// First Newton shooting at fixed Γ from the linear interpolation of `a` and `b`: one solve,
+/// enough almost everywhere. Near onset that problem is ill-conditioned (the non-trivial
+/// multiplier is within 1e-5 of 1) and Newton can wander off, on unstable (subcritical) branches
+/// even to the trivial solution; so its answer is kept only if it lies on the segment `a`–`b`.
+/// Otherwise the branch itself is followed: sections of it by hyperplanes normal to the chord
+/// `a`–`b` (the continuation's corrector, well conditioned there) at `θ ∈ [0, 1]` along the
+/// chord, with `θ` found by the Illinois method so that `Γ(θ) = gamma` to 1e-14; that orbit is
+/// the start of the final fixed-Γ solve.
+#[allow(clippy::too_many_arguments)]
+fn orbit_between(
+    config: &crate::config::Config,
+    h: &HopfPoint,
+    a: &ContinuationPoint,
+    b: &ContinuationPoint,
+    t: f64,
+    gamma: f64,
+    speed: f64,
+    samples: usize,
+) -> Result<orbit::Orbit, String> {
+    let p = &config.wheelset;
+    let ua = to_u(h, &a.initial_state, a.period, a.gamma);
+    let ub = to_u(h, &b.initial_state, b.period, b.gamma);
+    let on_segment = |o: &orbit::Orbit| {
+        let (theta, off) = along_chord(&to_u(h, &o.initial_state, o.period, o.gamma), &ua, &ub);
+        (-0.25..=1.25).contains(&theta) && off <= 0.25
+    };
+    let guess = ua + (ub - ua) * t;
+    let state = |u: &V6| State::new(u[0], u[1], u[2], u[3]);
+    let first = orbit::solve_orbit(
+        config,
+        h,
+        gamma,
+        speed,
+        &state(&guess),
+        guess[4] * h.period0,
+        samples,
+    );
+    if let Ok(o) = &first {
+        if on_segment(o) {
+            return first;
+        }
+    }
+    // follow the branch: u(θ) on the section c·u = c·(ua + θ(ub − ua)), c the chord's direction
+    let n = config.branch.steps_per_period;
+    let chord = ub - ua;
+    let c = chord / chord.norm();
+    let target = gamma / h.gamma0;
+    let mut extrema = orbit::Extrema::default();
+    let mut stats = Stats::default();
+    let mut section = |theta: f64, from: &V6| {
+        let value = c.dot(&(ua + chord * theta));
+        correct(
+            p,
+            h,
+            *from,
+            &Constraint { c, value },
+            n,
+            &mut extrema,
+            &mut stats,
+        )
+        .map(|r| r.0)
+    };
+    let failed = |why: &str| {
+        let first = first
+            .as_ref()
+            .err()
+            .cloned()
+            .unwrap_or_else(|| "an orbit off the branch".into());
+        format!(
+            "no orbit found at {speed} m/s between the branch points at {:.6} and {:.6} m/s: \
+             fixed-speed shooting gave {first}; following the branch {why}",
+            a.speed, b.speed
+        )
+    };
+    let (mut lo, mut hi) = (
+        (
+            0.0,
+            section(0.0, &ua).ok_or_else(|| failed("failed at its start"))?,
+        ),
+        (
+            1.0,
+            section(1.0, &ub).ok_or_else(|| failed("failed at its end"))?,
+        ),
+    );
+    let (mut flo, mut fhi) = (lo.1[5] - target, hi.1[5] - target);
+    if flo * fhi > 0.0 {
+        return Err(failed("did not bracket the speed"));
+    }
+    // Illinois: regula falsi that halves the weight of the end it keeps
+    let (mut best, mut fbest) = if flo.abs() <= fhi.abs() {
+        (lo.1, flo.abs())
+    } else {
+        (hi.1, fhi.abs())
+    };
+    for _ in 0..60 {
+        if fbest <= 1e-14 * target {
+            break;
+        }
+        let theta = (lo.0 * fhi - hi.0 * flo) / (fhi - flo);
+        let w = (theta - lo.0) / (hi.0 - lo.0);
+        let from = lo.1 + (hi.1 - lo.1) * w;
+        let u = section(theta, &from).ok_or_else(|| failed("failed inside the segment"))?;
+        let f = u[5] - target;
+        if f.abs() < fbest {
+            (best, fbest) = (u, f.abs());
+        }
+        if f * fhi < 0.0 {
+            (lo, flo) = (hi, fhi);
+        } else {
+            flo *= 0.5;
+        }
+        (hi, fhi) = ((theta, u), f);
+    }
+    orbit::solve_orbit(
+        config,
+        h,
+        gamma,
+        speed,
+        &state(&best),
+        best[4] * h.period0,
+        samples,
+    )
+}
+
 /// All periodic orbits of the continued branch at forward speed `speed` (m/s), each solved
 /// exactly at `Γ = f k/(m V)` by Newton shooting from the bracketing pair of branch points (past
-/// a fold there are several), with multipliers, stability and `samples` samples per period.
+/// a fold there are several; where shooting alone wanders off near onset, the branch is followed
+/// between the pair first, see `orbit_between`), with multipliers, stability and `samples`
+/// samples per period.
 pub fn orbits_at_speed(
     config: &crate::config::Config,
     branch: &ContinuationBranch,
@@ -634,11 +773,7 @@ pub fn orbits_at_speed(
         } else {
             0.0
         };
-        let sa = State::from_row_slice(&a.initial_state);
-        let sb = State::from_row_slice(&b.initial_state);
-        let guess = sa + (sb - sa) * t;
-        let tg = a.period + (b.period - a.period) * t;
-        let o = orbit::solve_orbit(config, h, gamma, speed, &guess, tg, samples)?;
+        let o = orbit_between(config, h, a, b, t, gamma, speed, samples)?;
         if !out.iter().any(|q| {
             (q.lateral_amplitude - o.lateral_amplitude).abs() <= 1e-8 * o.lateral_amplitude
         }) {
@@ -650,7 +785,7 @@ pub fn orbits_at_speed(
             (l.min(q.speed), u.max(q.speed))
         });
         return Err(format!(
-            "no orbit known at {speed} m/s: the continued branch covers {lo:.6} to {hi:.6} m/s (ended: {:?})",
+            "no orbit known at {speed} m/s: the continued branch covers {lo:.6} to {hi:.6} m/s (ended: {})",
             branch.end
         ));
     }

@@ -352,3 +352,66 @@ fn the_fast_default_branch_agrees_with_a_tight_run_to_its_stated_accuracy() {
         );
     }
 }
+
+#[test]
+fn every_speed_of_a_subcritical_branch_has_its_orbit_and_it_is_weber_s() {
+    // Near onset the orbit at a fixed speed is ill-conditioned (non-trivial multiplier within
+    // 1e-5 of 1); on this unstable branch plain Newton shooting from the interpolated
+    // neighbours fell to the trivial solution at 3.168–3.133 and 3.098–3.083 m/s (found
+    // sweeping the speeds). The answer must be found at every speed the branch covers.
+    let mut c = Config::default();
+    c.wheelset.p3 = 4000.0; // beyond the bound (76): subcritical
+    let h = analyse(&c.wheelset).unwrap();
+    assert!(!h.supercritical);
+    let b = continued_branch(&c, &h).unwrap();
+    let (lo, hi) = (b.points.last().unwrap().speed, b.points[0].speed);
+    assert!(
+        lo < 0.7 * h.critical_speed,
+        "the branch runs to lower speeds"
+    );
+    for k in 1..200 {
+        let v = hi + (lo - hi) * k as f64 / 200.0;
+        let o = orbits_at_speed(&c, &b, v, 0).unwrap_or_else(|e| panic!("{v} m/s: {e}"));
+        assert_eq!(o.len(), 1, "{v} m/s: one orbit (the branch has no fold)");
+        let o = &o[0];
+        assert!(rel(o.gamma, c.wheelset.gamma_from_speed(v)) < 1e-14);
+        assert!(o.residual < 1e-12 && !o.stable, "{v} m/s");
+        // on the branch: its amplitude between those of the neighbouring points, which are
+        // computed at 100 steps per period (so within their 1e-5 accuracy)
+        let w = b
+            .points
+            .windows(2)
+            .find(|w| (w[0].speed - v) * (w[1].speed - v) <= 0.0);
+        let w = w.unwrap();
+        let (a1, a2) = (w[0].lateral_amplitude, w[1].lateral_amplitude);
+        assert!(
+            o.lateral_amplitude >= a1.min(a2) * (1.0 - 1e-5)
+                && o.lateral_amplitude <= a1.max(a2) * (1.0 + 1e-5),
+            "{v} m/s: max|z| {} outside [{a1}, {a2}]",
+            o.lateral_amplitude
+        );
+    }
+    // a second method for the same orbits: Weber's points (converged up to ε ≈ 0.12 here), to
+    // the conditioning tol·Γ0/|μ| of the fixed-speed problem (as for the supercritical cases)
+    let wb = weber::sweep(&c.wheelset, &h, &c.branch, |_| {}).unwrap();
+    assert!(wb.points.len() >= 2);
+    for pt in &wb.points {
+        let o = &orbits_at_speed(&c, &b, pt.speed, 0).unwrap()[0];
+        let tol = 1e-9f64.max(c.branch.weber_tolerance * h.gamma0 / pt.mu.abs());
+        // T − T0 ∝ amplitude² at a fixed speed: the period inherits twice the amplitude's
+        // relative uncertainty, times its own relative change |T − T0|/T0
+        let tol_t = 1e-12f64.max(2.0 * tol * rel(pt.period, h.period0));
+        assert!(
+            rel(o.period, pt.period) < tol_t,
+            "T {} vs Weber {} (tolerance {tol_t:.1e})",
+            o.period,
+            pt.period
+        );
+        assert!(
+            rel(o.lateral_amplitude, pt.lateral_amplitude) < tol,
+            "{} vs Weber {}",
+            o.lateral_amplitude,
+            pt.lateral_amplitude
+        );
+    }
+}
