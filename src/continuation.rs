@@ -618,36 +618,65 @@ fn along_chord(u: &V6, ua: &V6, ub: &V6) -> (f64, f64) {
     (theta, off)
 }
 
-/// The orbit at `Γ = gamma` between the neighbouring branch points `a` and `b` (`t`: where
-/// `gamma` lies between theirs, linearly).
+/// The orbit at `Γ = gamma` between the neighbouring branch points `a` and `b`, or between the
+/// Hopf point itself (`a = None`, the orbit of zero amplitude at Γ0) and the first point `b`.
 ///
-/// First Newton shooting at fixed Γ from the linear interpolation of `a` and `b`: one solve,
-/// enough almost everywhere. Near onset that problem is ill-conditioned (the non-trivial
-/// multiplier is within 1e-5 of 1) and Newton can wander off, on unstable (subcritical) branches
-/// even to the trivial solution; so its answer is kept only if it lies on the segment `a`–`b`.
-/// Otherwise the branch itself is followed: sections of it by hyperplanes normal to the chord
-/// `a`–`b` (the continuation's corrector, well conditioned there) at `θ ∈ [0, 1]` along the
-/// chord, with `θ` found by the Illinois method so that `Γ(θ) = gamma` to 1e-14; that orbit is
-/// the start of the final fixed-Γ solve.
+/// First Newton shooting at fixed Γ from the interpolation of the two ends (near the Hopf point
+/// with `s ∝ √(Γ − Γ0)`): one solve, enough almost everywhere. Near onset that problem is
+/// ill-conditioned (the non-trivial multiplier is within 1e-5 of 1): Newton can wander off, on
+/// unstable (subcritical) branches even to the trivial solution, or stall at its round-off;
+/// so its answer is kept only if it lies on the segment. Otherwise the branch itself is
+/// followed between the ends, on sections of it that keep the continuation's corrector well
+/// conditioned: hyperplanes normal to the chord `a`–`b`, or from the Hopf point sections of
+/// fixed amplitude `ε = pᵀs` (as in Weber's algorithm), with the section found by the Illinois
+/// method so that `Γ = gamma` to 1e-14; that orbit is the answer (its closure measured again at
+/// the requested Γ).
 #[allow(clippy::too_many_arguments)]
 fn orbit_between(
     config: &crate::config::Config,
     h: &HopfPoint,
-    a: &ContinuationPoint,
+    a: Option<&ContinuationPoint>,
     b: &ContinuationPoint,
-    t: f64,
     gamma: f64,
     speed: f64,
     samples: usize,
 ) -> Result<orbit::Orbit, String> {
     let p = &config.wheelset;
-    let ua = to_u(h, &a.initial_state, a.period, a.gamma);
+    let target = gamma / h.gamma0;
+    let hopf_u = V6::from_column_slice(&[0.0, 0.0, 0.0, 0.0, 1.0, 1.0]);
+    let ua = a.map_or(hopf_u, |a| to_u(h, &a.initial_state, a.period, a.gamma));
     let ub = to_u(h, &b.initial_state, b.period, b.gamma);
-    let on_segment = |o: &orbit::Orbit| {
-        let (theta, off) = along_chord(&to_u(h, &o.initial_state, o.period, o.gamma), &ua, &ub);
-        (-0.25..=1.25).contains(&theta) && off <= 0.25
+    let chord = ub - ua;
+    // the family of sections, x ∈ [0, 1] from a to b, and a starting point on each
+    let (c, eps_b) = match a {
+        Some(_) => (chord / chord.norm(), 0.0),
+        None => {
+            let mut c = V6::zeros();
+            c.fixed_rows_mut::<4>(0).copy_from(&h.p);
+            (c, c.dot(&ub))
+        }
     };
-    let guess = ua + (ub - ua) * t;
+    let value = |x: f64| match a {
+        Some(_) => c.dot(&(ua + chord * x)),
+        None => eps_b * x.max(0.0).sqrt(),
+    };
+    let start = |x: f64, lo: &(f64, V6), hi: &(f64, V6)| match a {
+        Some(_) => lo.1 + (hi.1 - lo.1) * ((x - lo.0) / (hi.0 - lo.0)),
+        // Γ − Γ0 and T − T0 grow like ε², the state like ε
+        None => {
+            let mut u = ub * x.max(0.0).sqrt();
+            u[4] = 1.0 + (ub[4] - 1.0) * x;
+            u[5] = 1.0 + (ub[5] - 1.0) * x;
+            u
+        }
+    };
+    let (ends_lo, ends_hi) = ((0.0, ua), (1.0, ub));
+    let x0 = match a {
+        Some(a) => (gamma - a.gamma) / (b.gamma - a.gamma),
+        None => (target - 1.0) / (ub[5] - 1.0),
+    }
+    .clamp(0.0, 1.0);
+    let guess = start(x0, &ends_lo, &ends_hi);
     let state = |u: &V6| State::new(u[0], u[1], u[2], u[3]);
     let first = orbit::solve_orbit(
         config,
@@ -659,30 +688,29 @@ fn orbit_between(
         samples,
     );
     if let Ok(o) = &first {
-        if on_segment(o) {
+        let (theta, off) = along_chord(&to_u(h, &o.initial_state, o.period, o.gamma), &ua, &ub);
+        if (-0.25..=1.25).contains(&theta) && off <= 0.25 {
             return first;
         }
     }
-    // follow the branch: u(θ) on the section c·u = c·(ua + θ(ub − ua)), c the chord's direction
     let n = config.branch.steps_per_period;
-    let chord = ub - ua;
-    let c = chord / chord.norm();
-    let target = gamma / h.gamma0;
     let mut extrema = orbit::Extrema::default();
     let mut stats = Stats::default();
-    let mut section = |theta: f64, from: &V6| {
-        let value = c.dot(&(ua + chord * theta));
-        correct(
-            p,
-            h,
-            *from,
-            &Constraint { c, value },
-            n,
-            &mut extrema,
-            &mut stats,
-        )
-        .map(|r| r.0)
+    // a section's orbit, with the corrector's last update applied (the corrector returns the
+    // point its certifying evaluation was made at, one update short of its best accuracy)
+    let mut section = |x: f64, from: &V6| {
+        let constraint = Constraint { c, value: value(x) };
+        let (v, ..) = correct(p, h, *from, &constraint, n, &mut extrema, &mut stats)?;
+        let ev = evaluate(p, h, &v, n, &mut extrema, &mut stats).ok()?;
+        let mut m = SMatrix::<f64, 6, 6>::zeros();
+        m.fixed_view_mut::<5, 6>(0, 0).copy_from(&ev.j);
+        m.set_row(5, &c.transpose());
+        let mut rhs = V6::zeros();
+        rhs.fixed_rows_mut::<5>(0).copy_from(&(-ev.g));
+        rhs[5] = constraint.value - c.dot(&v);
+        Some(v + m.lu().solve(&rhs)?)
     };
+    let from_speed = a.map_or(h.critical_speed, |a| a.speed);
     let failed = |why: &str| {
         let first = first
             .as_ref()
@@ -690,20 +718,22 @@ fn orbit_between(
             .cloned()
             .unwrap_or_else(|| "an orbit off the branch".into());
         format!(
-            "no orbit found at {speed} m/s between the branch points at {:.6} and {:.6} m/s: \
-             fixed-speed shooting gave {first}; following the branch {why}",
-            a.speed, b.speed
+            "no orbit found at {speed} m/s between the branch points at {from_speed:.6} and \
+             {:.6} m/s: fixed-speed shooting gave {first}; following the branch {why}",
+            b.speed
         )
     };
-    let (mut lo, mut hi) = (
-        (
+    // the Hopf point needs no solve (and has none but the trivial one)
+    let mut lo = match a {
+        Some(_) => (
             0.0,
             section(0.0, &ua).ok_or_else(|| failed("failed at its start"))?,
         ),
-        (
-            1.0,
-            section(1.0, &ub).ok_or_else(|| failed("failed at its end"))?,
-        ),
+        None => (0.0, hopf_u),
+    };
+    let mut hi = (
+        1.0f64,
+        section(1.0, &ub).ok_or_else(|| failed("failed at its end"))?,
     );
     let (mut flo, mut fhi) = (lo.1[5] - target, hi.1[5] - target);
     if flo * fhi > 0.0 {
@@ -716,13 +746,14 @@ fn orbit_between(
         (hi.1, fhi.abs())
     };
     for _ in 0..60 {
-        if fbest <= 1e-14 * target {
+        // Γ to 1e-14, or as close as the sections resolve (near onset α' ≈ −3.6e-8 makes Γ
+        // weakly determined by the orbit)
+        if fbest <= 1e-14 * target || (hi.0 - lo.0).abs() <= 1e-15 {
             break;
         }
-        let theta = (lo.0 * fhi - hi.0 * flo) / (fhi - flo);
-        let w = (theta - lo.0) / (hi.0 - lo.0);
-        let from = lo.1 + (hi.1 - lo.1) * w;
-        let u = section(theta, &from).ok_or_else(|| failed("failed inside the segment"))?;
+        let x = (lo.0 * fhi - hi.0 * flo) / (fhi - flo);
+        let u =
+            section(x, &start(x, &lo, &hi)).ok_or_else(|| failed("failed inside the segment"))?;
         let f = u[5] - target;
         if f.abs() < fbest {
             (best, fbest) = (u, f.abs());
@@ -732,9 +763,14 @@ fn orbit_between(
         } else {
             flo *= 0.5;
         }
-        (hi, fhi) = ((theta, u), f);
+        (hi, fhi) = ((x, u), f);
     }
-    orbit::solve_orbit(
+    // a miss of 1e-12 in Γ moves the closure at the requested Γ by about 1e-15 (the flow
+    // depends on Γ only through α'), which `orbit_at_state` measures and reports
+    if fbest > 1e-12 * target || best.fixed_rows::<4>(0).norm() == 0.0 {
+        return Err(failed("did not reach the speed"));
+    }
+    orbit::orbit_at_state(
         config,
         h,
         gamma,
@@ -763,17 +799,30 @@ pub fn orbits_at_speed(
     let near = |a: f64| (a - gamma).abs() <= 1e-12 * gamma;
     let pts = &branch.points;
     let mut out: Vec<orbit::Orbit> = Vec::new();
-    for w in pts.windows(2) {
-        let (a, b) = (&w[0], &w[1]);
-        if !((a.gamma - gamma) * (b.gamma - gamma) <= 0.0 || near(a.gamma) || near(b.gamma)) {
+    // the segments of the branch, the first one from the Hopf point (ε = 0) to its first point
+    let segments = pts
+        .first()
+        .map(|b| (None, b))
+        .into_iter()
+        .chain(pts.windows(2).map(|w| (Some(&w[0]), &w[1])));
+    for (a, b) in segments {
+        let ga = a.map_or(h.gamma0, |a| a.gamma);
+        if !((ga - gamma) * (b.gamma - gamma) <= 0.0 || near(ga) || near(b.gamma)) {
             continue;
         }
-        let t = if b.gamma != a.gamma {
-            ((gamma - a.gamma) / (b.gamma - a.gamma)).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let o = orbit_between(config, h, a, b, t, gamma, speed, samples)?;
+        // within 1e-8 of V0 (measured: shooting resolves the orbit at V/V0 − 1 = 1e-8, ε ≈ 1e-4,
+        // not at 3e-9) the orbit is below what the discrete problem resolves: say so, with
+        // the first Lyapunov coefficient's estimate
+        let mu = gamma - h.gamma0;
+        if a.is_none() && mu.abs() < 1e-8 * h.gamma0 {
+            let est = h.lateral_amplitude_per_epsilon * (mu / h.eta0).max(0.0).sqrt();
+            return Err(format!(
+                "no orbit computed at {speed} m/s: within 1e-8 of the critical speed V0 = {:.9} m/s \
+                 the orbit is too small to resolve (first Lyapunov coefficient estimate: max|z| = {est:.3e})",
+                h.critical_speed
+            ));
+        }
+        let o = orbit_between(config, h, a, b, gamma, speed, samples)?;
         if !out.iter().any(|q| {
             (q.lateral_amplitude - o.lateral_amplitude).abs() <= 1e-8 * o.lateral_amplitude
         }) {
@@ -781,9 +830,11 @@ pub fn orbits_at_speed(
         }
     }
     if out.is_empty() {
-        let (lo, hi) = pts.iter().fold((f64::INFINITY, 0.0f64), |(l, u), q| {
-            (l.min(q.speed), u.max(q.speed))
-        });
+        // from V0 (the Hopf point starts the branch) to its farthest point
+        let v0 = h.critical_speed;
+        let (lo, hi) = pts
+            .iter()
+            .fold((v0, v0), |(l, u), q| (l.min(q.speed), u.max(q.speed)));
         return Err(format!(
             "no orbit known at {speed} m/s: the continued branch covers {lo:.6} to {hi:.6} m/s (ended: {})",
             branch.end

@@ -478,24 +478,84 @@ pub fn solve_orbit(
     t_guess: f64,
     samples: usize,
 ) -> Result<Orbit, String> {
-    let p = &config.wheelset;
     let mut stats = Stats::default();
     let n = config.branch.steps_per_period;
-    let (s, period, phi, iterations, residual) = shoot(p, gamma, s_guess, t_guess, n, &mut stats)?;
+    let (s, period, phi, iterations, residual) =
+        shoot(&config.wheelset, gamma, s_guess, t_guess, n, &mut stats)?;
+    orbit_from(
+        config,
+        h,
+        (gamma, speed),
+        (&s, period, &phi),
+        iterations,
+        residual,
+        samples,
+        &mut stats,
+    )
+}
+
+/// The orbit through `s` with period `period` (s) at `gamma` (1/s), already solved by the caller
+/// (to its closure, which is measured here), with amplitudes, multipliers and samples: one
+/// variational integration over the period, no Newton step.
+pub fn orbit_at_state(
+    config: &crate::config::Config,
+    h: &crate::hopf::HopfPoint,
+    gamma: f64,
+    speed: f64,
+    s: &State,
+    period: f64,
+    samples: usize,
+) -> Result<Orbit, String> {
+    let mut stats = Stats::default();
+    let sys = Wheelset {
+        params: &config.wheelset,
+        gamma,
+    };
+    let (x, phi) =
+        ode::integrate_variational(&sys, s, period, config.branch.steps_per_period, &mut stats)
+            .map_err(|e| format!("orbit at Gamma = {gamma:.6} 1/s: {e}"))?;
+    let residual = (x - s).norm() / s.norm();
+    orbit_from(
+        config,
+        h,
+        (gamma, speed),
+        (s, period, &phi),
+        0,
+        residual,
+        samples,
+        &mut stats,
+    )
+}
+
+/// Amplitudes, multipliers and samples of the orbit `(s, period, monodromy)` at
+/// `(gamma, speed)`.
+#[allow(clippy::too_many_arguments)]
+fn orbit_from(
+    config: &crate::config::Config,
+    h: &crate::hopf::HopfPoint,
+    (gamma, speed): (f64, f64),
+    (s, period, phi): (&State, f64, &crate::model::Mat4),
+    iterations: usize,
+    residual: f64,
+    samples: usize,
+    stats: &mut Stats,
+) -> Result<Orbit, String> {
+    let p = &config.wheelset;
+    let n = config.branch.steps_per_period;
     let (_, amps, _) =
-        sample_period(p, gamma, &s, period, n, false, &mut stats).map_err(|e| e.to_string())?;
-    let multipliers = floquet_multipliers(&phi);
+        sample_period(p, gamma, s, period, n, false, stats).map_err(|e| e.to_string())?;
+    let multipliers = floquet_multipliers(phi);
     let stable = multipliers[1..].iter().all(|m| m.norm() < 1.0);
     let samples = if samples == 0 {
         Vec::new()
     } else {
-        orbit_samples(p, gamma, &s, period, samples, n, &mut stats).map_err(|e| e.to_string())?
+        orbit_samples(p, gamma, s, period, samples, n, stats).map_err(|e| e.to_string())?
     };
     Ok(Orbit {
         speed,
         gamma,
         gamma_ratio: gamma / h.gamma0,
-        epsilon: h.p.dot(&s),
+        epsilon: h.p.dot(s),
         period,
         lateral_amplitude: amps.lateral_amplitude,
         lateral_velocity_amplitude: amps.lateral_velocity_amplitude,

@@ -415,3 +415,46 @@ fn every_speed_of_a_subcritical_branch_has_its_orbit_and_it_is_weber_s() {
         );
     }
 }
+
+#[test]
+fn orbits_between_v0_and_the_first_branch_point_follow_l1() {
+    // The continued branch starts at V/V0 ≈ 1 + 8e-5; closer to V0 the orbit is solved from
+    // the Hopf point itself (sections of fixed amplitude ε). Its amplitude must tend to the
+    // first Lyapunov coefficient's max|z| = k·sqrt(μ/η0). Tolerance: the truncation of that
+    // law, O(ε²) (10 ε²), plus the shift of the discrete flow's Hopf point, δ ≈ 5e-10·Γ0 at 400
+    // steps per period (5e-7 at 100 steps, O(h⁵)), which moves the amplitude by δ/(2|μ|)
+    // relative (4e-10/r allows for it).
+    for p3 in [0.0, 4000.0] {
+        let mut c = Config::default();
+        c.wheelset.p3 = p3;
+        let h = analyse(&c.wheelset).unwrap();
+        let b = continued_branch(&c, &h).unwrap();
+        let side = if h.supercritical { 1.0 } else { -1.0 };
+        let first = (b.points[0].speed / h.critical_speed - 1.0).abs();
+        for r in [3e-8, 1e-7, 1e-6, 1e-5] {
+            assert!(
+                r < first,
+                "{r} is before the first branch point ({first:e})"
+            );
+            let v = h.critical_speed * (1.0 + side * r);
+            let o = orbits_at_speed(&c, &b, v, 0).unwrap_or_else(|e| panic!("p3 {p3} r {r}: {e}"));
+            let o = &o[0];
+            let mu = o.gamma - h.gamma0;
+            let est = h.lateral_amplitude_per_epsilon * (mu / h.eta0).sqrt();
+            let tol = 4e-10 / r + 10.0 * o.epsilon * o.epsilon;
+            assert!(
+                rel(o.lateral_amplitude, est) < tol,
+                "p3 {p3} r {r}: max|z| {} vs l1 {est} (tolerance {tol:.1e})",
+                o.lateral_amplitude
+            );
+            assert!(o.residual < 1e-12 && o.stable == h.supercritical);
+        }
+        // within 1e-8 of V0 the answer is a refusal with the l1 estimate, not a wrong orbit
+        let v = h.critical_speed * (1.0 + side * 3e-9);
+        let e = orbits_at_speed(&c, &b, v, 0).unwrap_err();
+        assert!(
+            e.contains("too small to resolve") && e.contains("estimate"),
+            "{e}"
+        );
+    }
+}
