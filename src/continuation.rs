@@ -720,7 +720,8 @@ fn orbit_between(
         format!(
             "no orbit found at {speed} m/s between the branch points at {from_speed:.6} and \
              {:.6} m/s: fixed-speed shooting gave {first}; following the branch {why}",
-            b.speed
+            b.speed,
+            speed = crate::model::Readable(speed)
         )
     };
     // the Hopf point needs no solve (and has none but the trivial one)
@@ -819,8 +820,7 @@ pub fn orbits_at_speed(
             return Err(format!(
                 "no orbit computed at {speed} m/s: within 1e-8 of the critical speed V0 = {:.9} m/s \
                  the orbit is too small to resolve (first Lyapunov coefficient estimate: max|z| = {est:.3e})",
-                h.critical_speed
-            ));
+                h.critical_speed, speed = crate::model::Readable(speed)));
         }
         let o = orbit_between(config, h, a, b, gamma, speed, samples)?;
         if !out.iter().any(|q| {
@@ -837,8 +837,7 @@ pub fn orbits_at_speed(
             .fold((v0, v0), |(l, u), q| (l.min(q.speed), u.max(q.speed)));
         return Err(format!(
             "no orbit known at {speed} m/s: the continued branch covers {lo:.6} to {hi:.6} m/s (ended: {})",
-            branch.end
-        ));
+            branch.end, speed = crate::model::Readable(speed)));
     }
     Ok(out)
 }

@@ -310,20 +310,31 @@ impl ParamError {
 
 impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let v = self.value;
-        // plain digits for ordinary values, exponent form where plain would be unreadable
-        if v.is_finite() && v != 0.0 && !(1e-4..1e15).contains(&v.abs()) {
-            write!(
-                f,
-                "invalid parameter `{}` = {v:e}: {}",
-                self.parameter, self.rule
-            )
-        } else {
-            write!(
-                f,
-                "invalid parameter `{}` = {v}: {}",
-                self.parameter, self.rule
-            )
+        write!(
+            f,
+            "invalid parameter `{}` = {}: {}",
+            self.parameter,
+            Readable(self.value),
+            self.rule
+        )
+    }
+}
+
+/// A number for a message: plain digits for ordinary magnitudes (`1e-4 ≤ |v| < 1e15`, and 0,
+/// NaN, ±inf), exponent form where plain digits would be unreadable (`1e300` instead of 301
+/// digits). A precision (`{:.6}`) applies in both forms.
+#[derive(Debug, Clone, Copy)]
+pub struct Readable(pub f64);
+
+impl fmt::Display for Readable {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        let plain = !v.is_finite() || v == 0.0 || (1e-4..1e15).contains(&v.abs());
+        match (plain, f.precision()) {
+            (true, Some(p)) => write!(f, "{v:.p$}"),
+            (true, None) => write!(f, "{v}"),
+            (false, Some(p)) => write!(f, "{v:.p$e}"),
+            (false, None) => write!(f, "{v:e}"),
         }
     }
 }
@@ -333,6 +344,18 @@ impl std::error::Error for ParamError {}
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn readable_numbers_switch_to_exponent_form_outside_ordinary_magnitudes() {
+        let r = |v: f64| Readable(v).to_string();
+        assert_eq!(r(3.4), "3.4");
+        assert_eq!(r(0.0), "0");
+        assert_eq!(r(f64::NAN), "NaN");
+        assert_eq!(r(1e300), "1e300");
+        assert_eq!(r(-2.5e-7), "-2.5e-7");
+        assert_eq!(format!("{:.3}", Readable(4e298)), "4.000e298");
+        assert_eq!(format!("{:.3}", Readable(0.25)), "0.250");
+    }
 
     #[test]
     fn jacobian_matches_finite_differences() {

@@ -435,7 +435,8 @@ pub fn orbit_at_speed(
     } else {
         let mut msg = format!(
             "no orbit known at {speed} m/s: the computed branch covers {v0:.6} to {:.6} m/s",
-            last.speed
+            last.speed,
+            speed = crate::model::Readable(speed)
         );
         if let Some(stop) = &branch.stopped {
             msg += &format!(" ({stop})");
@@ -451,7 +452,8 @@ pub fn check_request(h: &crate::hopf::HopfPoint, speed: f64, samples: usize) -> 
     use crate::config::limits::MAX_SAMPLES;
     if !(speed.is_finite() && speed > 0.0) {
         return Err(format!(
-            "requested speed {speed} m/s: must be a positive finite number"
+            "requested speed {speed} m/s: must be a positive finite number",
+            speed = crate::model::Readable(speed)
         ));
     }
     if samples == 1 || samples > MAX_SAMPLES {
@@ -462,8 +464,7 @@ pub fn check_request(h: &crate::hopf::HopfPoint, speed: f64, samples: usize) -> 
     let v0 = h.critical_speed;
     if h.supercritical && speed <= v0 {
         return Err(format!(
-            "no orbit at {speed} m/s: below the critical speed V0 = {v0:.6} m/s the equilibrium is stable (supercritical Hopf point)"
-        ));
+            "no orbit at {speed} m/s: below the critical speed V0 = {v0:.6} m/s the equilibrium is stable (supercritical Hopf point)", speed = crate::model::Readable(speed)));
     }
     Ok(())
 }

@@ -51,7 +51,8 @@ pub fn simulate_from_until(
     config.validate().map_err(|e| e.to_string())?;
     if !(speed.is_finite() && speed > 0.0) {
         return Err(format!(
-            "speed {speed} m/s: must be a positive finite number"
+            "speed {speed} m/s: must be a positive finite number",
+            speed = crate::model::Readable(speed)
         ));
     }
     if !(duration.is_finite() && duration > 0.0) {
@@ -83,7 +84,8 @@ pub fn simulate_from_until(
         x = ode::integrate(&sys, &x, dt, sub, &mut stats).map_err(|e| {
             format!(
                 "simulation at {speed} m/s failed after t = {:.3} s: {e}",
-                (i - 1) as f64 * dt
+                (i - 1) as f64 * dt,
+                speed = crate::model::Readable(speed)
             )
         })?;
         out.push(Sample::new(i as f64 * dt, &x));

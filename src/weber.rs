@@ -230,14 +230,19 @@ impl fmt::Display for StopInfo {
                 return write!(
                     f,
                     "the sweep was cancelled at epsilon = {:.6} (after {} iterations there)",
-                    self.epsilon, self.iterations
+                    crate::model::Readable(self.epsilon),
+                    self.iterations
                 )
             }
         };
         write!(
             f,
             "Weber's iteration stopped converging at epsilon = {:.6}: {} after {} iterations (contraction rate {:.3}, residual {:.2e})",
-            self.epsilon, why, self.iterations, self.contraction_rate, self.residual
+            crate::model::Readable(self.epsilon),
+            why,
+            self.iterations,
+            self.contraction_rate,
+            self.residual
         )
     }
 }

@@ -207,6 +207,11 @@ fn the_cli_refuses_bad_input_with_the_rule_and_never_panics() {
             "cannot read parameter file",
         ),
         (&["hopf", "--params", "Cargo.toml"], "parameter file"),
+        // huge numbers are echoed in exponent form, not as 301 digits
+        (
+            &["orbit", "--speed", "1e300"],
+            "no orbit known at 1e300 m/s",
+        ),
         (
             &["orbit", "--speed", "3.4", "--csv"],
             "orbit --csv writes the samples over one period: give --samples N",
@@ -460,6 +465,11 @@ fn a_sweep_or_simulation_that_blows_up_stops_with_a_clear_status() {
         err.contains("note: ") && err.contains("(45) failed"),
         "{err}"
     );
+    // an absurd ε range stops at once, and says where in readable form
+    let (code, out, _) = cli(&["branch", "-p", "epsilon_max=1e300"]);
+    assert_eq!(code, 0);
+    let last = out.lines().last().unwrap_or_default();
+    assert!(last.contains("at epsilon = 4.000000e298:"), "{last}");
 }
 
 #[test]
