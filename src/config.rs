@@ -255,6 +255,22 @@ pub const PARAMS: &[ParamSpec] = &[
     ),
 ];
 
+/// The allowed range `[lo, hi]` of an integer parameter, as [`Config::validate`] enforces it
+/// (the node's `ros2 param describe` shows it).
+pub fn integer_range(name: &str) -> Option<(u64, u64)> {
+    let (lo, hi) = limits::STEPS_PER_PERIOD;
+    let r = match name {
+        "epsilon_points" => (1, limits::MAX_EPSILON_POINTS),
+        "weber_max_iterations" => (1, limits::MAX_WEBER_ITERATIONS),
+        "steps_per_period" | "continuation_steps_per_period" => (lo, hi),
+        "simulation_samples" => (2, limits::MAX_SAMPLES),
+        "continuation_max_points" => (2, 100_000),
+        "branch_method" | "weber_acceleration" => (0, 1),
+        _ => return None,
+    };
+    Some((r.0 as u64, r.1 as u64))
+}
+
 /// Looks a parameter up by name.
 pub fn spec(name: &str) -> Option<&'static ParamSpec> {
     PARAMS.iter().find(|s| s.name == name)
@@ -493,6 +509,25 @@ impl Config {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn integer_ranges_are_the_ones_validate_enforces() {
+        for p in PARAMS {
+            let range = integer_range(p.name);
+            assert_eq!(range.is_some(), p.kind == ParamKind::Integer, "{}", p.name);
+            let Some((lo, hi)) = range else { continue };
+            let with = |v: u64| {
+                let mut c = Config::default();
+                c.set(p.name, v as f64).unwrap();
+                c.validate()
+            };
+            assert!(with(lo).is_ok() && with(hi).is_ok(), "{}", p.name);
+            assert!(with(hi + 1).is_err(), "{} above {hi}", p.name);
+            if lo > 0 {
+                assert!(with(lo - 1).is_err(), "{} below {lo}", p.name);
+            }
+        }
+    }
 
     #[test]
     fn every_spec_round_trips_through_get_and_set() {

@@ -248,6 +248,30 @@ fn parameters_set_like_ros2_param_set_recompute_and_invalid_ones_are_refused() {
     assert_eq!(b["hopf"]["parameters_revision"].as_u64(), Some(3));
     let want = cli("branch", &[("h3", "11.2"), ("epsilon_points", "6")]);
     assert_same("branch.points", &want["points"], &b["points"], &[]);
+
+    // SetParametersAtomically checks the whole set once: p3 = -500 alone violates eq. 53, with
+    // h3 = 1e6 it does not (p3 + rho sigma h3 > 0); one revision for both
+    let got = peer(&node, &["set", n, "p3", "-500.0"]);
+    assert_eq!(got["results"][0]["successful"], Value::Bool(false));
+    let got = peer(&node, &["atomic", n, "h3", "1000000.0", "p3", "-500.0"]);
+    assert_eq!(got["successful"], Value::Bool(true), "{got}");
+    assert_eq!(f(&got["values"]["h3"]), 1e6);
+    assert_eq!(f(&got["values"]["p3"]), -500.0);
+    node.wait_log("parameter revision 4");
+    // one bad value refuses the whole set, with its reason, and changes nothing
+    let got = peer(&node, &["atomic", n, "h3", "20.0", "mass", "-1.0"]);
+    assert_eq!(got["successful"], Value::Bool(false), "{got}");
+    let reason = got["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("`mass`") && reason.contains("positive"),
+        "{reason}"
+    );
+    assert_eq!(f(&got["values"]["h3"]), 1e6);
+    assert!(
+        !node.log().contains("parameter revision 5"),
+        "a refused atomic set recomputed:\n{}",
+        node.log()
+    );
 }
 
 #[test]
@@ -357,6 +381,40 @@ fn node_and_parameters_are_visible_in_the_graph() {
         }
     }
     assert!(params.contains_key("use_sim_time"));
+    // `ros2 param describe`: type, meaning and unit, the rule, and a count's range
+    let descriptors = got["descriptors"].as_array().unwrap();
+    let described = |name: &str| {
+        descriptors
+            .iter()
+            .find(|d| d["name"] == name)
+            .unwrap_or_else(|| panic!("no descriptor for {name}: {descriptors:?}"))
+    };
+    for p in hopf_wheelset::config::PARAMS {
+        let d = described(p.name);
+        let text = d["description"].as_str().unwrap();
+        assert!(text.contains(p.description), "{}: {text}", p.name);
+        assert_eq!(d["read_only"], false, "{}", p.name);
+        assert_eq!(
+            got["types"][p.name], params[p.name]["type"],
+            "get_parameter_types agrees with get_parameters for {}",
+            p.name
+        );
+    }
+    assert!(described("mass")["description"]
+        .as_str()
+        .unwrap()
+        .ends_with("[kg]"));
+    assert_eq!(
+        described("epsilon_points")["integer_range"],
+        serde_json::json!([[1, 10000, 1]])
+    );
+    assert!(described("h3")["additional_constraints"]
+        .as_str()
+        .unwrap()
+        .contains("Hopf point"));
+    assert_eq!(described("use_sim_time")["type"], 1);
+    assert_eq!(described("no_such_parameter")["type"], 0);
+    assert_eq!(got["types"]["no_such_parameter"], 0);
     assert_eq!(f(&params["h3"]["double"]), 10.5, "from the /** section");
     assert_eq!(
         params["epsilon_points"]["integer"].as_u64(),

@@ -522,3 +522,68 @@ fn a_change_in_the_middle_of_a_long_sweep_supersedes_it_and_nothing_stale_follow
         got["points_of_v1_before_v2"]
     ));
 }
+
+#[test]
+fn twenty_parameter_clients_at_once_are_all_answered() {
+    // The node's own parameter services (src/ros/param_services.rs) drain their requests as
+    // they arrive. 20 rclpy clients (processes) × 20 GetParameters calls, all at once, each
+    // answer checked by the peer; with a client depth of 100 (see `CLIENT_DEPTH`) none may go
+    // unanswered within 10 s (answers take milliseconds; the first call of a client may wait
+    // for a heartbeat, 3 s).
+    if !ready("params_burst") {
+        return;
+    }
+    let node = NodeProc::start(48, &[]);
+    node.wait_log("parameter revision 0");
+    let t0 = Instant::now();
+    let domain = node.domain;
+    let results: Vec<Value> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..20)
+            .map(|i| {
+                s.spawn(move || {
+                    let name = format!("params_client_{i}");
+                    peer_in(
+                        domain,
+                        &[
+                            "--name",
+                            &name,
+                            "params_client",
+                            "/hopf_wheelset",
+                            "--calls",
+                            "20",
+                        ],
+                    )
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap()
+                    .unwrap_or_else(|e| panic!("{e}\nnode log:\n{}", node.log()))
+            })
+            .collect()
+    });
+    let lost: u64 = results.iter().map(|r| u(&r["lost"])).sum();
+    let mut lat: Vec<f64> = results
+        .iter()
+        .flat_map(|r| r["latencies"].as_array().unwrap().iter().map(f))
+        .collect();
+    lat.sort_by(|a, b| a.total_cmp(b));
+    loud(&format!(
+        "MEASURED parameter burst: 20 rclpy clients x 20 get_parameters in {:.2} s, {lost} \
+         unanswered; round trip p50 {:.1} ms, p99 {:.1} ms, max {:.2} s",
+        t0.elapsed().as_secs_f64(),
+        1e3 * quantile(&lat, 0.5),
+        1e3 * quantile(&lat, 0.99),
+        lat.last().copied().unwrap_or(f64::NAN)
+    ));
+    assert_eq!(
+        lost,
+        0,
+        "unanswered parameter calls; node log:\n{}",
+        node.log()
+    );
+    assert_eq!(lat.len(), 400);
+}

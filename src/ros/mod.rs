@@ -4,11 +4,13 @@
 //! - [`args`]: `--ros-args` and `ROS_DOMAIN_ID` (ros2-client parses neither);
 //! - [`messages`]: serde mirrors of `msg/` (`hopf_wheelset_msgs`);
 //! - [`params`]: the parameter bridge (ROS parameters ↔ [`crate::config::Config`]);
+//! - [`param_services`]: the six `rcl_interfaces` parameter services, served by the node;
 //! - [`node`]: publishers, the service, and the computation worker.
 
 pub mod args;
 pub mod messages;
 pub mod node;
+pub mod param_services;
 pub mod params;
 
 pub use node::run_node;

@@ -1,8 +1,10 @@
 //! The node: publishers, the `~/get_orbit` service and the computation worker.
 //!
 //! Tasks (tokio, two worker threads; RustDDS runs its own I/O thread):
-//! - the ros2-client **spinner** (parameter services, graph, `/parameter_events`), started right
-//!   after the node is created; nothing heavy ever runs on it;
+//! - the ros2-client **spinner** (graph, `/parameter_events`), started right after the node is
+//!   created; nothing heavy ever runs on it;
+//! - the six **parameter services**, the node's own ([`super::param_services`]): requests
+//!   drained as they arrive, real descriptors, atomic sets checked as a whole;
 //! - the **worker**: for each accepted parameter set (newest first, see [`params::Bridge`]) it
 //!   computes the Hopf point and Weber's branch on a blocking thread, publishes `~/hopf_point` and
 //!   `~/branch` (latched), then simulates and publishes `~/time_series` (latched), then continues
@@ -22,6 +24,7 @@ use super::args::{self, RosArgs};
 use super::messages::{
     self, BranchPoint, GetOrbitRequest, GetOrbitResponse, Header, ParamsId, PACKAGE,
 };
+use super::param_services;
 use super::params::{self, Bridge, Job};
 use crate::config::Config;
 use crate::continuation;
@@ -166,7 +169,12 @@ async fn run(
         .map_err(|e| format!("cannot create the DDS participant: {e:?}"))?;
     let (bridge, jobs) = Bridge::new(config);
     let bridge = Arc::new(bridge);
-    let mut opts = NodeOptions::new().enable_rosout(true);
+    // the parameter services are the node's own (param_services: requests drained as they
+    // arrive, real descriptors, atomic sets checked as a whole); the values stay in
+    // ros2-client's store
+    let mut opts = NodeOptions::new()
+        .enable_rosout(true)
+        .start_parameter_services(false);
     for (name, value) in params::declared(&config) {
         opts = opts.declare_parameter(name, value);
     }
@@ -233,6 +241,15 @@ async fn run(
             service_qos(),
         )
         .map_err(|e| format!("service get_orbit: {e:?}"))?;
+    let fq_name = node.fully_qualified_name();
+    let param_servers = param_services::create(&mut node, &fq_name)?;
+    let node = Arc::new(node);
+    param_services::spawn(
+        param_servers,
+        Arc::clone(&node),
+        Arc::clone(&bridge),
+        log.clone(),
+    );
     log.info(&format!(
         "node {} on ROS_DOMAIN_ID {domain}: publishing {private}/{{hopf_point,branch,branch_point,time_series,continued_branch}}, serving {private}/get_orbit",
         node.fully_qualified_name()

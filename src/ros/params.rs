@@ -1,8 +1,8 @@
 //! The parameter bridge: ROS parameters ↔ [`Config`].
 //!
 //! Every name of [`PARAMS`] is declared with its current value (`double` or `integer`). A
-//! `ros2 param set` reaches [`Bridge::validate`] (ros2-client's validator) and then
-//! [`Bridge::apply`] (its set action). Both check the *whole resulting* parameter set: the
+//! `ros2 param set` (served by [`super::param_services`]) reaches [`Bridge::validate`] (the
+//! parameter store's validator) and then [`Bridge::apply`] (its set action). Both check the *whole resulting* parameter set: the
 //! candidate is the current set with the one value replaced, and it must pass
 //! [`Config::validate`] and have a Hopf point ([`hopf::analyse`], microseconds). A refusal
 //! carries the reason back to the caller and changes nothing, so the node keeps serving the last
@@ -139,6 +139,38 @@ impl Bridge {
             })
     }
 
+    /// An atomic set of several parameters (`SetParametersAtomically`): the whole resulting set
+    /// is checked once, so values that are only valid together (e.g. `p3` and `h3` against
+    /// eq. 53) are accepted together; on success the set becomes current with one new revision,
+    /// on refusal nothing changes. The caller then stores the values in the node's parameter
+    /// store, where the set action sees no further change.
+    pub fn apply_all(&self, changes: &[(String, ParameterValue)]) -> Result<(), String> {
+        let mut st = self.lock();
+        let mut next = st.job.config;
+        for (name, value) in changes {
+            if matches!(value, ParameterValue::NotSet) {
+                return Err(format!(
+                    "parameter `{name}` cannot be undeclared: every parameter of the node is required"
+                ));
+            }
+            params_file::apply(&mut next, name, &to_param_value(value))
+                .map_err(|e| e.to_string())?;
+        }
+        next.validate().map_err(|e| e.to_string())?;
+        hopf::analyse(&next.wheelset).map_err(|e| {
+            format!("refused: with these values the wheelset has no Hopf point: {e}")
+        })?;
+        if next != st.job.config {
+            st.job = Job {
+                revision: st.job.revision.wrapping_add(1),
+                config: next,
+            };
+            self.latest.store(st.job.revision, Ordering::SeqCst);
+            let _ = self.jobs.send(st.job);
+        }
+        Ok(())
+    }
+
     /// ros2-client's parameter set action: store the value (checking the whole set again, as an
     /// atomic multi-parameter set validates each value against the old set) and, if the set
     /// changed, start a computation. Setting a parameter to its current value changes nothing.
@@ -193,6 +225,41 @@ mod tests {
         b.apply("epsilon_points", &ParameterValue::Integer(5))
             .unwrap();
         assert_eq!(rx.borrow_and_update().revision, 2);
+    }
+
+    #[test]
+    fn an_atomic_set_is_checked_as_a_whole_and_applied_as_one_revision() {
+        let (b, mut rx) = Bridge::new(Config::default());
+        rx.borrow_and_update();
+        // p3 = -500 alone violates eq. 53 (p3 + rho sigma h3 > 0); with h3 = 1e6 it does not
+        assert!(b.validate("p3", &ParameterValue::Double(-500.0)).is_err());
+        let both = [
+            ("h3".to_string(), ParameterValue::Double(1e6)),
+            ("p3".to_string(), ParameterValue::Double(-500.0)),
+        ];
+        b.apply_all(&both).unwrap();
+        let job = *rx.borrow_and_update();
+        assert_eq!(job.revision, 1);
+        assert_eq!(
+            (job.config.get("h3"), job.config.get("p3")),
+            (Some(1e6), Some(-500.0))
+        );
+        // each value is then accepted one by one against the new set, without a new revision
+        for (n, v) in &both {
+            b.validate(n, v).unwrap();
+            b.apply(n, v).unwrap();
+        }
+        assert!(!rx.has_changed().unwrap());
+        // one bad value refuses the whole set, naming it, and changes nothing
+        let e = b
+            .apply_all(&[
+                ("h3".to_string(), ParameterValue::Double(20.0)),
+                ("mass".to_string(), ParameterValue::Double(-1.0)),
+            ])
+            .unwrap_err();
+        assert!(e.contains("mass"), "{e}");
+        assert_eq!(b.current().revision, 1);
+        assert_eq!(b.current().config.get("h3"), Some(1e6));
     }
 
     #[test]

@@ -143,6 +143,12 @@ impl Drop for NodeProc {
 /// Runs `peer.py ARGS` on the node's domain; returns its JSON (panics with its stderr on
 /// failure).
 pub fn peer(node: &NodeProc, args: &[&str]) -> Value {
+    peer_in(node.domain, args).unwrap_or_else(|e| panic!("{e}\nnode log:\n{}", node.log()))
+}
+
+/// [`peer`] on `ROS_DOMAIN_ID` `domain`, with the failure as an error (for peers run from
+/// several threads at once, which cannot share the node's handle).
+pub fn peer_in(domain: u16, args: &[&str]) -> Result<Value, String> {
     let script = root().join("tests/peer/peer.py");
     let env_sh = root().join(".peer/env.sh");
     let child = Command::new("bash")
@@ -153,7 +159,7 @@ pub fn peer(node: &NodeProc, args: &[&str]) -> Value {
         .arg("--timeout")
         .arg(TIMEOUT.as_secs().to_string())
         .args(args)
-        .env("ROS_DOMAIN_ID", node.domain.to_string())
+        .env("ROS_DOMAIN_ID", domain.to_string())
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -170,17 +176,17 @@ pub fn peer(node: &NodeProc, args: &[&str]) -> Value {
         Ok(out) => out.unwrap(),
         Err(_) => {
             let _ = Command::new("kill").arg("-9").arg(pid.to_string()).status();
-            panic!("peer {args:?} did not exit; node log:\n{}", node.log());
+            return Err(format!("peer {args:?} did not exit"));
         }
     };
-    assert!(
-        out.status.success(),
-        "peer {args:?} failed: {}\nnode log:\n{}",
-        String::from_utf8_lossy(&out.stderr),
-        node.log()
-    );
-    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
-        panic!(
+    if !out.status.success() {
+        return Err(format!(
+            "peer {args:?} failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        ));
+    }
+    serde_json::from_slice(&out.stdout).map_err(|e| {
+        format!(
             "peer {args:?} printed no JSON ({e}): {}",
             String::from_utf8_lossy(&out.stdout)
         )

@@ -12,7 +12,12 @@ event (discovery, a sample, a response), never a fixed sleep.
   set NODE NAME VALUE ... set parameters through NODE/set_parameters (as `ros2 param set`),
                           report each result, then the latched branch that follows
   burst NODE NAME V1 V2 . set NAME to the values in quick pairs; every branch seen
-  graph NODE              node list + list/get/describe parameters
+  graph NODE              node list + list/get/describe parameters, parameter types
+  atomic NODE NAME VALUE ...
+                          set the pairs in one SetParametersAtomically call, read them back
+  params_client NODE --calls K
+                          K GetParameters calls back to back, each answer checked; lost ones
+                          counted (one client of a burst of parameter clients)
   client NODE N@SPEED ... --calls K
                           one client of a load test: connect (a first call, retried while it is
                           lost), print {"event": "ready"}, wait for a line on stdin, make K calls
@@ -44,7 +49,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from hopf_wheelset_msgs.msg import Branch, BranchPoint, ContinuedBranch, HopfPoint, TimeSeries
 from hopf_wheelset_msgs.srv import GetOrbit
 from rcl_interfaces.msg import Log, Parameter, ParameterEvent, ParameterType, ParameterValue
-from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
+from rcl_interfaces.srv import (DescribeParameters, GetParameters, GetParameterTypes,
+                                ListParameters, SetParameters, SetParametersAtomically)
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
@@ -430,13 +436,67 @@ def cmd_graph(node, a):
     for n, v in zip(names, got.values):
         values[n] = {'type': v.type, 'double': to_py(v.double_value), 'integer': v.integer_value,
                      'bool': v.bool_value}
+    # and a name the node does not have, as `ros2 param describe` would send it
     desc, _ = call(node, node.create_client(DescribeParameters, f'{a.node}/describe_parameters'),
-                   DescribeParameters.Request(names=names), a.timeout, 'describe_parameters')
+                   DescribeParameters.Request(names=names + ['no_such_parameter']), a.timeout,
+                   'describe_parameters')
+    types, _ = call(node, node.create_client(GetParameterTypes, f'{a.node}/get_parameter_types'),
+                    GetParameterTypes.Request(names=names + ['no_such_parameter']), a.timeout,
+                    'get_parameter_types')
     topics = {t: types for t, types in node.get_topic_names_and_types()}
     services = {s: types for s, types in node.get_service_names_and_types()}
     return {'nodes': nodes, 'parameters': values,
-            'descriptors': [{'name': d.name, 'type': d.type} for d in desc.descriptors],
+            'descriptors': [{'name': d.name, 'type': d.type, 'description': d.description,
+                             'additional_constraints': d.additional_constraints,
+                             'read_only': d.read_only,
+                             'integer_range': [[r.from_value, r.to_value, r.step]
+                                               for r in d.integer_range]}
+                            for d in desc.descriptors],
+            'types': dict(zip(names + ['no_such_parameter'], list(types.types))),
             'topics': topics, 'services': services}
+
+
+def cmd_params_client(node, a):
+    """K GetParameters calls back to back (one client of a burst of parameter clients), each
+    answer checked; a call without an answer after --call-timeout counts as lost."""
+    cli = node.create_client(GetParameters, f'{a.node}/get_parameters',
+                             qos_profile=QoSProfile(depth=a.depth))
+    if not cli.wait_for_service(timeout_sec=a.timeout):
+        raise TimeoutError(f'{a.node}/get_parameters not available after {a.timeout} s')
+    names = ['mass', 'h3', 'epsilon_points']
+    lost, lat = 0, []
+    for _ in range(a.calls):
+        t0 = time.monotonic()
+        fut = cli.call_async(GetParameters.Request(names=names))
+        rclpy.spin_until_future_complete(node, fut, timeout_sec=a.call_timeout)
+        if not fut.done():
+            lost += 1
+            cli.remove_pending_request(fut)
+            continue
+        lat.append(time.monotonic() - t0)
+        v = fut.result().values
+        if [x.type for x in v] != [3, 3, 2] or v[0].double_value != 907.0:
+            raise ValueError(f'wrong answer {v}')
+    return {'lost': lost, 'latencies': lat}
+
+
+def cmd_atomic(node, a):
+    """Set the NAME VALUE pairs in one SetParametersAtomically call (as `ros2 param load`
+    with atomic loading), then read them back with GetParameters."""
+    pairs = list(zip(a.pairs[0::2], a.pairs[1::2]))
+    req = SetParametersAtomically.Request()
+    for name, text in pairs:
+        req.parameters.append(Parameter(name=name, value=param_value(text)))
+    resp, dt = call(node, node.create_client(SetParametersAtomically,
+                                             f'{a.node}/set_parameters_atomically'),
+                    req, a.timeout, 'set_parameters_atomically')
+    names = [n for n, _ in pairs]
+    got, _ = call(node, node.create_client(GetParameters, f'{a.node}/get_parameters'),
+                  GetParameters.Request(names=names), a.timeout, 'get_parameters')
+    return {'successful': resp.result.successful, 'reason': resp.result.reason,
+            'round_trip': dt,
+            'values': {n: to_py(v.double_value if v.type == 3 else v.integer_value)
+                       for n, v in zip(names, got.values)}}
 
 
 def main():
@@ -452,6 +512,11 @@ def main():
     s = sub.add_parser('burst'); s.add_argument('node'); s.add_argument('name')
     s.add_argument('values', nargs='+')
     s = sub.add_parser('graph'); s.add_argument('node')
+    s = sub.add_parser('atomic'); s.add_argument('node'); s.add_argument('pairs', nargs='+')
+    s = sub.add_parser('params_client'); s.add_argument('node')
+    s.add_argument('--calls', type=int, default=20)
+    s.add_argument('--depth', type=int, default=100)
+    s.add_argument('--call-timeout', type=float, default=10.0)
     s = sub.add_parser('client'); s.add_argument('node'); s.add_argument('requests', nargs='+')
     s.add_argument('--calls', type=int, default=50)
     s.add_argument('--depth', type=int, default=10)

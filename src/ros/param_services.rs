@@ -1,0 +1,355 @@
+//! The six `rcl_interfaces` parameter services (`~/get_parameters`, `~/get_parameter_types`,
+//! `~/set_parameters`, `~/set_parameters_atomically`, `~/list_parameters`,
+//! `~/describe_parameters`), served by the node itself instead of ros2-client's spinner.
+//!
+//! Why: ros2-client answers `describe_parameters` with placeholders ("description missing"),
+//! and its `set_parameters_atomically` checks each value against the old set, so values that
+//! are only valid together (`p3` with `h3`, eq. 53) cannot be set at all. Here descriptors
+//! carry the unit, meaning and range of each parameter, and an atomic set is checked as a
+//! whole ([`Bridge::apply_all`]). Requests are taken out of the DDS reader the moment they arrive
+//! and answered in arrival order, as for `~/get_orbit` (RustDDS drops samples a reader leaves
+//! untaken, see `receive_orbit_requests` in [`super::node`]). Measured against 20 rclpy clients
+//! calling `get_parameters` 30 times each at once: with the clients' default depth 10 about 1 %
+//! of calls go unanswered with these services and with ros2-client's alike (a client-side
+//! limit, docs/ros.md), with depth 100 none. Values still live in ros2-client's parameter store
+//! (the node's local `get_parameter` / `set_parameter`), which runs the [`Bridge`] validator and
+//! set action and publishes `/parameter_events`.
+
+use super::node::{service_qos, Log};
+use super::params::Bridge;
+use crate::config::{self, ParamKind, PARAMS};
+use crate::params_file::USE_SIM_TIME;
+use ros2_client::parameters::raw;
+use ros2_client::rcl_interfaces::{
+    DescribeParametersRequest, DescribeParametersResponse, GetParameterTypesRequest,
+    GetParameterTypesResponse, GetParametersRequest, GetParametersResponse, ListParametersRequest,
+    ListParametersResponse, ListParametersResult, SetParametersAtomicallyResponse,
+    SetParametersRequest, SetParametersResponse,
+};
+use ros2_client::ServiceTypeName;
+use ros2_client::{Message, Name, Node, Parameter, ParameterValue, Server, ServiceMapping};
+use std::sync::Arc;
+use tokio::sync::mpsc;
+
+/// Requests waiting per service before its reader is no longer drained.
+const QUEUE: usize = 1024;
+
+/// The six servers, created before the node is shared.
+pub struct ParamServers {
+    get: Server<GetParametersRequest, GetParametersResponse>,
+    get_types: Server<GetParameterTypesRequest, GetParameterTypesResponse>,
+    set: Server<SetParametersRequest, SetParametersResponse>,
+    set_atomically: Server<SetParametersRequest, SetParametersAtomicallyResponse>,
+    list: Server<ListParametersRequest, ListParametersResponse>,
+    describe: Server<DescribeParametersRequest, DescribeParametersResponse>,
+}
+
+/// Creates the six servers under the node's fully qualified name `fq_name` (`/ns/node`), with
+/// rmw_fastrtps' service mapping and the node's service QoS.
+pub fn create(node: &mut Node, fq_name: &str) -> Result<ParamServers, String> {
+    macro_rules! server {
+        ($name:literal, $ty:literal) => {{
+            let name =
+                Name::new(fq_name, $name).map_err(|e| format!("{fq_name}/{}: {e:?}", $name))?;
+            node.create_server(
+                ServiceMapping::Enhanced,
+                &name,
+                &ServiceTypeName::new("rcl_interfaces", $ty),
+                service_qos(),
+                service_qos(),
+            )
+            .map_err(|e| format!("service {}: {e:?}", $name))?
+        }};
+    }
+    Ok(ParamServers {
+        get: server!("get_parameters", "GetParameters"),
+        get_types: server!("get_parameter_types", "GetParameterTypes"),
+        set: server!("set_parameters", "SetParameters"),
+        set_atomically: server!("set_parameters_atomically", "SetParametersAtomically"),
+        list: server!("list_parameters", "ListParameters"),
+        describe: server!("describe_parameters", "DescribeParameters"),
+    })
+}
+
+/// Serves `server`: one task drains its reader into a queue, another answers in arrival order.
+fn serve<Req, Resp>(
+    server: Server<Req, Resp>,
+    what: &'static str,
+    log: Log,
+    answer: impl Fn(Req) -> Resp + Send + 'static,
+) where
+    Req: Message + Send + Sync + 'static,
+    Resp: Message + Send + Sync + 'static,
+    Server<Req, Resp>: Send + Sync,
+{
+    let server = Arc::new(server);
+    let (tx, mut rx) = mpsc::channel(QUEUE);
+    let (reader, rlog) = (Arc::clone(&server), log.clone());
+    tokio::spawn(async move {
+        loop {
+            match reader.async_receive_request().await {
+                Ok(r) => {
+                    if tx.send(r).await.is_err() {
+                        return;
+                    }
+                }
+                Err(e) => rlog.warn(&format!("{what}: bad request: {e:?}")),
+            }
+        }
+    });
+    tokio::spawn(async move {
+        while let Some((id, req)) = rx.recv().await {
+            let resp = answer(req);
+            if let Err(e) = server.async_send_response(id, resp).await {
+                log.warn(&format!("{what}: sending the response failed: {e:?}"));
+            }
+        }
+    });
+}
+
+/// The `ParameterType` code of a value.
+fn type_code(v: &ParameterValue) -> u8 {
+    raw::ParameterValue::from(v.clone()).ptype
+}
+
+/// What `ros2 param describe` shows for `name`: type, unit and meaning, the rule, and the range
+/// of a count.
+pub fn descriptor(name: &str) -> raw::ParameterDescriptor {
+    let mut d = raw::ParameterDescriptor {
+        name: name.to_string(),
+        r#type: raw::ParameterType::NOT_SET,
+        description: "unknown parameter: this node does not have it".into(),
+        additional_constraints: String::new(),
+        read_only: true,
+        dynamic_typing: false,
+        floating_point_range: vec![],
+        integer_range: vec![],
+    };
+    if name == USE_SIM_TIME {
+        d.r#type = raw::ParameterType::BOOL;
+        d.description =
+            "ROS time source of every node; this node computes on wall-clock time".into();
+        d.read_only = false;
+        return d;
+    }
+    let Some(spec) = config::spec(name) else {
+        return d;
+    };
+    d.read_only = false;
+    let unit = if spec.unit == "1" {
+        "dimensionless".to_string()
+    } else {
+        spec.unit.to_string()
+    };
+    d.description = format!("{} [{unit}]", spec.description);
+    let whole = "checked with the whole parameter set, which must be valid and have a Hopf point \
+                 (README: Limits and errors); a refused change keeps the last valid results";
+    match spec.kind {
+        ParamKind::Double => {
+            d.r#type = raw::ParameterType::DOUBLE;
+            d.additional_constraints = format!("a finite double; {whole}");
+        }
+        ParamKind::Integer => {
+            d.r#type = raw::ParameterType::INTEGER;
+            if let Some((lo, hi)) = config::integer_range(name) {
+                d.integer_range = vec![raw::IntegerRange {
+                    from_value: lo as i64,
+                    to_value: hi as i64,
+                    step: 1,
+                }];
+                d.additional_constraints = format!("an integer in {lo}..={hi}; {whole}");
+            }
+        }
+    }
+    d
+}
+
+/// Answers `ListParameters` as rclcpp does for names without `.` separators: every name when no
+/// prefix is given, else the names equal to a prefix or below it (`prefix.` …).
+fn list(names: &[String], req: &ListParametersRequest) -> ListParametersResult {
+    let names = names
+        .iter()
+        .filter(|n| {
+            req.prefixes.is_empty()
+                || req.prefixes.iter().any(|p| {
+                    n.as_str() == p
+                        || n.strip_prefix(p.as_str())
+                            .is_some_and(|r| r.starts_with('.'))
+                })
+        })
+        .cloned()
+        .collect();
+    ListParametersResult {
+        names,
+        prefixes: vec![],
+    }
+}
+
+/// Starts serving the six services of `servers` from `node`'s parameter store.
+pub fn spawn(servers: ParamServers, node: Arc<Node>, bridge: Arc<Bridge>, log: Log) {
+    let n = Arc::clone(&node);
+    serve(servers.get, "get_parameters", log.clone(), move |req| {
+        GetParametersResponse {
+            values: req
+                .names
+                .iter()
+                .map(|name| {
+                    raw::ParameterValue::from(
+                        n.get_parameter(name).unwrap_or(ParameterValue::NotSet),
+                    )
+                })
+                .collect(),
+        }
+    });
+    let n = Arc::clone(&node);
+    serve(
+        servers.get_types,
+        "get_parameter_types",
+        log.clone(),
+        move |req| GetParameterTypesResponse {
+            values: req
+                .names
+                .iter()
+                .map(|name| {
+                    n.get_parameter(name)
+                        .map_or(raw::ParameterType::NOT_SET, |v| type_code(&v))
+                })
+                .collect(),
+        },
+    );
+    let n = Arc::clone(&node);
+    serve(servers.set, "set_parameters", log.clone(), move |req| {
+        SetParametersResponse {
+            results: req
+                .parameter
+                .into_iter()
+                .map(|p| {
+                    let Parameter { name, value } = Parameter::from(p);
+                    match n.set_parameter(&name, value) {
+                        Ok(()) => raw::SetParametersResult {
+                            successful: true,
+                            reason: String::new(),
+                        },
+                        Err(reason) => raw::SetParametersResult {
+                            successful: false,
+                            reason,
+                        },
+                    }
+                })
+                .collect(),
+        }
+    });
+    let (n, b, alog) = (Arc::clone(&node), Arc::clone(&bridge), log.clone());
+    serve(
+        servers.set_atomically,
+        "set_parameters_atomically",
+        log.clone(),
+        move |req| {
+            let changes: Vec<(String, ParameterValue)> = req
+                .parameter
+                .into_iter()
+                .map(|p| {
+                    let Parameter { name, value } = Parameter::from(p);
+                    (name, value)
+                })
+                .collect();
+            let result = b.apply_all(&changes).and_then(|()| {
+                // the bridge holds the new set already: storing each value changes nothing more
+                for (name, value) in changes {
+                    n.set_parameter(&name, value)
+                        .map_err(|e| format!("`{name}` accepted in the set but not stored: {e}"))?;
+                }
+                Ok(())
+            });
+            if let Err(e) = &result {
+                alog.warn(&format!("atomic parameter change refused: {e}"));
+            }
+            SetParametersAtomicallyResponse {
+                result: raw::SetParametersResult {
+                    successful: result.is_ok(),
+                    reason: result.err().unwrap_or_default(),
+                },
+            }
+        },
+    );
+    let n = Arc::clone(&node);
+    serve(servers.list, "list_parameters", log.clone(), move |req| {
+        let mut names = n.list_parameters();
+        names.sort();
+        ListParametersResponse {
+            result: list(&names, &req),
+        }
+    });
+    serve(servers.describe, "describe_parameters", log, move |req| {
+        DescribeParametersResponse {
+            values: req.names.iter().map(|name| descriptor(name)).collect(),
+        }
+    });
+    // every parameter of the node has a descriptor
+    debug_assert!(PARAMS
+        .iter()
+        .all(|p| descriptor(p.name).r#type != raw::ParameterType::NOT_SET));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_parameter_is_described_with_its_type_unit_and_range() {
+        for p in PARAMS {
+            let d = descriptor(p.name);
+            assert!(!d.read_only, "{}", p.name);
+            assert!(d.description.contains(p.description), "{}", p.name);
+            match p.kind {
+                ParamKind::Double => assert_eq!(d.r#type, raw::ParameterType::DOUBLE),
+                ParamKind::Integer => {
+                    assert_eq!(d.r#type, raw::ParameterType::INTEGER);
+                    let (lo, hi) = config::integer_range(p.name).unwrap();
+                    assert_eq!(d.integer_range.len(), 1);
+                    assert_eq!(
+                        (d.integer_range[0].from_value, d.integer_range[0].to_value),
+                        (lo as i64, hi as i64)
+                    );
+                }
+            }
+        }
+        assert!(descriptor("mass").description.contains("[kg]"));
+        assert!(descriptor("h3").description.contains("[s^-2]"));
+        assert!(descriptor("rho").description.contains("[dimensionless]"));
+        assert_eq!(descriptor("use_sim_time").r#type, raw::ParameterType::BOOL);
+        assert_eq!(descriptor("nope").r#type, raw::ParameterType::NOT_SET);
+    }
+
+    #[test]
+    fn list_follows_rclcpp_for_undotted_names() {
+        let names: Vec<String> = ["h1", "h3", "mass", "use_sim_time"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let all = list(
+            &names,
+            &ListParametersRequest {
+                prefixes: vec![],
+                depth: 0,
+            },
+        );
+        assert_eq!(all.names, names);
+        let one = list(
+            &names,
+            &ListParametersRequest {
+                prefixes: vec!["h3".into()],
+                depth: 0,
+            },
+        );
+        assert_eq!(one.names, vec!["h3".to_string()]);
+        let none = list(
+            &names,
+            &ListParametersRequest {
+                prefixes: vec!["h".into()],
+                depth: 0,
+            },
+        );
+        assert!(none.names.is_empty());
+    }
+}
