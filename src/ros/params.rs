@@ -59,6 +59,16 @@ fn to_param_value(v: &ParameterValue) -> ParamValue {
 
 /// The whole parameter set after setting `name` to `value` on `current`, or why it is refused.
 pub fn candidate(current: &Config, name: &str, value: &ParameterValue) -> Result<Config, String> {
+    // every ROS node has it, and ros2-client's store keeps it (a set goes there directly); it
+    // is not part of the computation (whose message stamps are wall-clock)
+    if name == params_file::USE_SIM_TIME {
+        return match value {
+            ParameterValue::Boolean(_) => Ok(*current),
+            other => Err(format!(
+                "parameter `use_sim_time` has type bool, got {other:?}"
+            )),
+        };
+    }
     if matches!(value, ParameterValue::NotSet) {
         return Err(format!(
             "parameter `{name}` cannot be undeclared: every parameter of the node is required"
@@ -148,6 +158,10 @@ impl Bridge {
         let mut st = self.lock();
         let mut next = st.job.config;
         for (name, value) in changes {
+            if name == params_file::USE_SIM_TIME {
+                candidate(&next, name, value)?;
+                continue;
+            }
             if matches!(value, ParameterValue::NotSet) {
                 return Err(format!(
                     "parameter `{name}` cannot be undeclared: every parameter of the node is required"
@@ -225,6 +239,33 @@ mod tests {
         b.apply("epsilon_points", &ParameterValue::Integer(5))
             .unwrap();
         assert_eq!(rx.borrow_and_update().revision, 2);
+    }
+
+    #[test]
+    fn use_sim_time_is_a_bool_outside_the_computation() {
+        let (b, rx) = Bridge::new(Config::default());
+        for v in [false, true] {
+            b.validate("use_sim_time", &ParameterValue::Boolean(v))
+                .unwrap();
+            b.apply("use_sim_time", &ParameterValue::Boolean(v))
+                .unwrap();
+        }
+        // in an atomic set too, beside a real change
+        b.apply_all(&[
+            ("use_sim_time".to_string(), ParameterValue::Boolean(true)),
+            ("h3".to_string(), ParameterValue::Double(11.0)),
+        ])
+        .unwrap();
+        assert_eq!(b.current().revision, 1);
+        let e = b
+            .validate("use_sim_time", &ParameterValue::Double(1.0))
+            .unwrap_err();
+        assert!(e.contains("bool"), "{e}");
+        assert!(b
+            .validate("use_sim_time", &ParameterValue::Double(1.0))
+            .is_err());
+        assert!(rx.has_changed().unwrap());
+        assert_eq!(b.current().config.get("h3"), Some(11.0));
     }
 
     #[test]
