@@ -352,6 +352,7 @@ pub fn shoot(
     let mut s = *s0;
     s[0] = 0.0;
     let mut t = period0;
+    let mut prev_step = f64::INFINITY;
     for it in 1..=30 {
         let (x, phi) = ode::integrate_variational(&sys, &s, t, steps_per_period, stats)
             .map_err(|e| format!("shooting at Gamma = {gamma:.6} 1/s: {e}"))?;
@@ -382,7 +383,13 @@ pub fn shoot(
         // non-trivial multiplier is close to 1 near onset (|1 − μ| ≈ 4e-4 at V/V0 = 1.1), which
         // amplifies round-off in the step by 1/|1 − μ|, hence the looser test on the step.
         let step_rel = (ds / s.norm()).max(d[4].abs() / t);
-        if res <= 1e-12 && step_rel <= 1e-9 {
+        // Very near onset (|1 − μ| ≲ 1e-7) that amplified round-off keeps the step above 1e-9:
+        // once the closure is met and the step no longer shrinks (Newton's quadratic
+        // convergence is over: what is left is noise), the orbit is as well determined as the
+        // fixed-speed problem allows.
+        let stalled = it >= 3 && step_rel <= 1e-6 && step_rel > 0.5 * prev_step;
+        prev_step = step_rel;
+        if res <= 1e-12 && (step_rel <= 1e-9 || stalled) {
             let (x, phi) = ode::integrate_variational(&sys, &s, t, steps_per_period, stats)
                 .map_err(|e| format!("shooting at Gamma = {gamma:.6} 1/s: {e}"))?;
             return Ok((s, t, phi, it, (x - s).norm() / s.norm()));

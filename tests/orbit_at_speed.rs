@@ -199,3 +199,35 @@ fn refined_amplitudes_equal_the_maxima_of_a_dense_sampling() {
         }
     }
 }
+
+#[test]
+fn near_onset_shooting_from_weber_s_branch_agrees_with_the_continued_branch() {
+    // Within 1e-4 of V0 the non-trivial multiplier is within 1e-7 of 1 and the fixed-speed
+    // Newton step stalls at amplified round-off above 1e-9; shooting accepts the orbit once its
+    // step stops shrinking. Two routes to the same orbit: fixed-speed shooting from Weber's
+    // points, and the continued branch (from the Hopf point, fixed-ε sections). At a relative
+    // distance r from V0 a relative miss δ in Γ moves the amplitude by δ/(2r); both routes
+    // resolve Γ to about 1e-12, hence 3e-12/r (plus 1e-8 for the rest).
+    use hopf_wheelset::continuation::{continued_branch, orbits_at_speed};
+    for p3 in [0.0, 4000.0] {
+        let mut c = Config::default();
+        c.wheelset.p3 = p3;
+        let h = analyse(&c.wheelset).unwrap();
+        let wb = weber::sweep(&c.wheelset, &h, &c.branch, |_| {}).unwrap();
+        let cb = continued_branch(&c, &h).unwrap();
+        let side = if h.supercritical { 1.0 } else { -1.0 };
+        for r in [1e-6, 1e-5, 1e-4] {
+            let v = h.critical_speed * (1.0 + side * r);
+            let a = orbit_at_speed(&c, &wb, v, 0).unwrap_or_else(|e| panic!("p3 {p3} r {r}: {e}"));
+            let b = &orbits_at_speed(&c, &cb, v, 0).unwrap()[0];
+            let tol = 3e-12 / r + 1e-8;
+            assert!(
+                rel(a.lateral_amplitude, b.lateral_amplitude) < tol,
+                "p3 {p3} r {r}: {} vs {} (tolerance {tol:.1e})",
+                a.lateral_amplitude,
+                b.lateral_amplitude
+            );
+            assert!(rel(a.period, b.period) < 1e-10 && a.residual < 1e-12);
+        }
+    }
+}
