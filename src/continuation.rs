@@ -647,6 +647,14 @@ fn orbit_between(
     let ua = a.map_or(hopf_u, |a| to_u(h, &a.initial_state, a.period, a.gamma));
     let ub = to_u(h, &b.initial_state, b.period, b.gamma);
     let chord = ub - ua;
+    if chord.norm() == 0.0 || chord.norm().is_nan() {
+        return Err(format!(
+            "no orbit found at {} m/s: the branch points at {:.6} and {:.6} m/s coincide",
+            crate::model::Readable(speed),
+            a.map_or(h.critical_speed, |a| a.speed),
+            b.speed
+        ));
+    }
     // the family of sections, x ∈ [0, 1] from a to b, and a starting point on each
     let (c, eps_b) = match a {
         Some(_) => (chord / chord.norm(), 0.0),
@@ -676,6 +684,8 @@ fn orbit_between(
         None => (target - 1.0) / (ub[5] - 1.0),
     }
     .clamp(0.0, 1.0);
+    // equal Γ at both ends (a turning point between them): start halfway
+    let x0 = if x0.is_finite() { x0 } else { 0.5 };
     let guess = start(x0, &ends_lo, &ends_hi);
     let state = |u: &V6| State::new(u[0], u[1], u[2], u[3]);
     let first = orbit::solve_orbit(
@@ -700,8 +710,7 @@ fn orbit_between(
     // point its certifying evaluation was made at, one update short of its best accuracy)
     let mut section = |x: f64, from: &V6| {
         let constraint = Constraint { c, value: value(x) };
-        let (v, ..) = correct(p, h, *from, &constraint, n, &mut extrema, &mut stats)?;
-        let ev = evaluate(p, h, &v, n, &mut extrema, &mut stats).ok()?;
+        let (v, _, ev, _) = correct(p, h, *from, &constraint, n, &mut extrema, &mut stats)?;
         let mut m = SMatrix::<f64, 6, 6>::zeros();
         m.fixed_view_mut::<5, 6>(0, 0).copy_from(&ev.j);
         m.set_row(5, &c.transpose());
@@ -724,6 +733,26 @@ fn orbit_between(
             speed = crate::model::Readable(speed)
         )
     };
+    // the orbit at a section's solution, re-measured at the requested Γ: it must close as a
+    // shooting answer must (1e-9), else it is no answer
+    let finish = |u: &V6| -> Result<orbit::Orbit, String> {
+        let o = orbit::orbit_at_state(
+            config,
+            h,
+            gamma,
+            speed,
+            &state(u),
+            u[4] * h.period0,
+            samples,
+        )?;
+        if o.residual.is_nan() || o.residual > 1e-9 {
+            return Err(failed(&format!(
+                "ended on a state that does not close (closure {:.1e})",
+                o.residual
+            )));
+        }
+        Ok(o)
+    };
     // the Hopf point needs no solve (and has none but the trivial one)
     let mut lo = match a {
         Some(_) => (
@@ -737,6 +766,14 @@ fn orbit_between(
         section(1.0, &ub).ok_or_else(|| failed("failed at its end"))?,
     );
     let (mut flo, mut fhi) = (lo.1[5] - target, hi.1[5] - target);
+    // an end already at the speed (to the tolerance below) is the answer, on whichever side of
+    // it the re-corrected end landed
+    let at_end = [(flo, lo.1), (fhi, hi.1)]
+        .into_iter()
+        .find(|(f, u)| f.abs() <= 1e-12 * target && u.fixed_rows::<4>(0).norm() > 0.0);
+    if let Some((_, u)) = at_end {
+        return finish(&u);
+    }
     if flo * fhi > 0.0 {
         return Err(failed("did not bracket the speed"));
     }
@@ -771,15 +808,7 @@ fn orbit_between(
     if fbest > 1e-12 * target || best.fixed_rows::<4>(0).norm() == 0.0 {
         return Err(failed("did not reach the speed"));
     }
-    orbit::orbit_at_state(
-        config,
-        h,
-        gamma,
-        speed,
-        &state(&best),
-        best[4] * h.period0,
-        samples,
-    )
+    finish(&best)
 }
 
 /// All periodic orbits of the continued branch at forward speed `speed` (m/s), each solved
@@ -800,6 +829,9 @@ pub fn orbits_at_speed(
     let near = |a: f64| (a - gamma).abs() <= 1e-12 * gamma;
     let pts = &branch.points;
     let mut out: Vec<orbit::Orbit> = Vec::new();
+    // why a segment that brackets the speed gave no orbit: reported only if none did (past a
+    // fold another segment may have the orbit; at a branch point both neighbours are tried)
+    let mut failures: Vec<String> = Vec::new();
     // the segments of the branch, the first one from the Hopf point (ε = 0) to its first point
     let segments = pts
         .first()
@@ -817,17 +849,27 @@ pub fn orbits_at_speed(
         let mu = gamma - h.gamma0;
         if a.is_none() && mu.abs() < 1e-8 * h.gamma0 {
             let est = h.lateral_amplitude_per_epsilon * (mu / h.eta0).max(0.0).sqrt();
-            return Err(format!(
+            failures.push(format!(
                 "no orbit computed at {speed} m/s: within 1e-8 of the critical speed V0 = {:.9} m/s \
                  the orbit is too small to resolve (first Lyapunov coefficient estimate: max|z| = {est:.3e})",
                 h.critical_speed, speed = crate::model::Readable(speed)));
+            continue;
         }
-        let o = orbit_between(config, h, a, b, gamma, speed, samples)?;
+        let o = match orbit_between(config, h, a, b, gamma, speed, samples) {
+            Ok(o) => o,
+            Err(e) => {
+                failures.push(e);
+                continue;
+            }
+        };
         if !out.iter().any(|q| {
             (q.lateral_amplitude - o.lateral_amplitude).abs() <= 1e-8 * o.lateral_amplitude
         }) {
             out.push(o);
         }
+    }
+    if out.is_empty() && !failures.is_empty() {
+        return Err(failures.join("; "));
     }
     if out.is_empty() {
         // from V0 (the Hopf point starts the branch) to its farthest point

@@ -383,11 +383,16 @@ pub fn shoot(
         // non-trivial multiplier is close to 1 near onset (|1 − μ| ≈ 4e-4 at V/V0 = 1.1), which
         // amplifies round-off in the step by 1/|1 − μ|, hence the looser test on the step.
         let step_rel = (ds / s.norm()).max(d[4].abs() / t);
-        // Very near onset (|1 − μ| ≲ 1e-7) that amplified round-off keeps the step above 1e-9:
-        // once the closure is met and the step no longer shrinks (Newton's quadratic
-        // convergence is over: what is left is noise), the orbit is as well determined as the
+        // Very near onset (|1 − μ| ≲ 1e-7) the step's round-off, amplified by 1/|1 − μ|, stays
+        // above 1e-9: once the closure is met, the non-trivial multiplier is that close to 1
+        // and the step no longer shrinks (ratio above 0.9: noise, not Newton's linear
+        // convergence at a fold, whose ratio is 1/2), the orbit is as well determined as the
         // fixed-speed problem allows.
-        let stalled = it >= 3 && step_rel <= 1e-6 && step_rel > 0.5 * prev_step;
+        let stalled = res <= 1e-12
+            && it >= 3
+            && step_rel <= 1e-6
+            && step_rel > 0.9 * prev_step
+            && (floquet_multipliers(&phi)[1] - 1.0).norm() <= 1e-5;
         prev_step = step_rel;
         if res <= 1e-12 && (step_rel <= 1e-9 || stalled) {
             let (x, phi) = ode::integrate_variational(&sys, &s, t, steps_per_period, stats)

@@ -391,6 +391,21 @@ fn every_speed_of_a_subcritical_branch_has_its_orbit_and_it_is_weber_s() {
             o.lateral_amplitude
         );
     }
+    // exactly at a branch point both neighbouring segments are tried: one orbit, that point's
+    for pt in &b.points[1..b.points.len() - 1] {
+        let o =
+            orbits_at_speed(&c, &b, pt.speed, 0).unwrap_or_else(|e| panic!("{}: {e}", pt.speed));
+        assert_eq!(o.len(), 1, "at the branch point {} m/s", pt.speed);
+        // the branch points come from 100 steps per period, whose Hopf point lies 5.05e-7·Γ0
+        // from the 400-step one (measured, benches/README.md): at a relative distance r from
+        // Γ0 the amplitude at a fixed speed differs by that over 2r (this law matches to 2 %
+        // near onset), plus the 100-step error, which on this branch grows to 5.2e-5 at
+        // max|z| = 5, T = 1.8 s (measured; the stated 1e-5 is for the paper's cases)
+        let r = (pt.gamma_ratio - 1.0).abs();
+        let tol = 5.05e-7 / (2.0 * r) * 1.2 + 1e-4;
+        let e = rel(o[0].lateral_amplitude, pt.lateral_amplitude);
+        assert!(e < tol, "at {} m/s: {e:.1e} > {tol:.1e}", pt.speed);
+    }
     // a second method for the same orbits: Weber's points (converged up to ε ≈ 0.12 here), to
     // the conditioning tol·Γ0/|μ| of the fixed-speed problem (as for the supercritical cases)
     let wb = weber::sweep(&c.wheelset, &h, &c.branch, |_| {}).unwrap();

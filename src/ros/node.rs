@@ -636,7 +636,11 @@ async fn receive_orbit_requests(
                     return;
                 }
             }
-            Err(e) => log.warn(&format!("get_orbit: bad request: {e:?}")),
+            Err(e) => {
+                log.warn(&format!("get_orbit: bad request: {e:?}"));
+                // a reader that keeps failing must not spin
+                tokio::time::sleep(Duration::from_millis(100)).await;
+            }
         }
     }
 }

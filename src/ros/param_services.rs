@@ -28,7 +28,7 @@ use ros2_client::rcl_interfaces::{
 };
 use ros2_client::ServiceTypeName;
 use ros2_client::{Message, Name, Node, Parameter, ParameterValue, Server, ServiceMapping};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, MutexGuard};
 use tokio::sync::mpsc;
 
 /// Requests waiting per service before its reader is no longer drained.
@@ -93,7 +93,11 @@ fn serve<Req, Resp>(
                         return;
                     }
                 }
-                Err(e) => rlog.warn(&format!("{what}: bad request: {e:?}")),
+                Err(e) => {
+                    rlog.warn(&format!("{what}: bad request: {e:?}"));
+                    // a reader that keeps failing must not spin
+                    tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+                }
             }
         }
     });
@@ -185,10 +189,21 @@ fn list(names: &[String], req: &ListParametersRequest) -> ListParametersResult {
     }
 }
 
+/// Holds the parameter services' one lock (a panic elsewhere does not poison it for good).
+fn lock(m: &Mutex<()>) -> MutexGuard<'_, ()> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
 /// Starts serving the six services of `servers` from `node`'s parameter store.
 pub fn spawn(servers: ParamServers, node: Arc<Node>, bridge: Arc<Bridge>, log: Log) {
-    let n = Arc::clone(&node);
+    // One lock for every set and get: ros2-client's spinner answered one request at a time;
+    // these services are tasks of their own, so without it two sets could interleave (the
+    // bridge and the store each taking one of two values) and a get could see half of an
+    // atomic set.
+    let one_at_a_time = Arc::new(Mutex::new(()));
+    let (n, m) = (Arc::clone(&node), Arc::clone(&one_at_a_time));
     serve(servers.get, "get_parameters", log.clone(), move |req| {
+        let _one = lock(&m);
         GetParametersResponse {
             values: req
                 .names
@@ -217,8 +232,9 @@ pub fn spawn(servers: ParamServers, node: Arc<Node>, bridge: Arc<Bridge>, log: L
                 .collect(),
         },
     );
-    let n = Arc::clone(&node);
+    let (n, m) = (Arc::clone(&node), Arc::clone(&one_at_a_time));
     serve(servers.set, "set_parameters", log.clone(), move |req| {
+        let _one = lock(&m);
         SetParametersResponse {
             results: req
                 .parameter
@@ -239,20 +255,27 @@ pub fn spawn(servers: ParamServers, node: Arc<Node>, bridge: Arc<Bridge>, log: L
                 .collect(),
         }
     });
-    let (n, b, alog) = (Arc::clone(&node), Arc::clone(&bridge), log.clone());
+    let (n, b, alog, m) = (
+        Arc::clone(&node),
+        Arc::clone(&bridge),
+        log.clone(),
+        Arc::clone(&one_at_a_time),
+    );
     serve(
         servers.set_atomically,
         "set_parameters_atomically",
         log.clone(),
         move |req| {
-            let changes: Vec<(String, ParameterValue)> = req
-                .parameter
-                .into_iter()
-                .map(|p| {
-                    let Parameter { name, value } = Parameter::from(p);
-                    (name, value)
-                })
-                .collect();
+            let _one = lock(&m);
+            // a name given twice: the last value wins (as in rclcpp), stored once
+            let mut changes: Vec<(String, ParameterValue)> = Vec::new();
+            for p in req.parameter {
+                let Parameter { name, value } = Parameter::from(p);
+                changes.retain(|(n, _)| *n != name);
+                changes.push((name, value));
+            }
+            // the values reach the store (and /parameter_events) one by one, after the whole
+            // set was checked; the one lock keeps every other request out meanwhile
             let result = b.apply_all(&changes).and_then(|()| {
                 // the bridge holds the new set already: storing each value changes nothing more
                 for (name, value) in changes {

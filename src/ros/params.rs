@@ -167,6 +167,25 @@ impl Bridge {
                     "parameter `{name}` cannot be undeclared: every parameter of the node is required"
                 ));
             }
+            // ROS types, strictly, as the parameter store checks them when the values are
+            // stored afterwards (a double stays a double, a count an integer): a type the store
+            // would refuse must refuse the whole set before anything changes
+            let spec = crate::config::spec(name)
+                .ok_or_else(|| format!("unknown parameter `{name}`: this node does not have it"))?;
+            let same_type = matches!(
+                (spec.kind, value),
+                (ParamKind::Double, ParameterValue::Double(_))
+                    | (ParamKind::Integer, ParameterValue::Integer(_))
+            );
+            if !same_type {
+                return Err(format!(
+                    "parameter `{name}` is {}, got {value:?}: ROS parameters keep their type",
+                    match spec.kind {
+                        ParamKind::Double => "a double",
+                        ParamKind::Integer => "an integer",
+                    }
+                ));
+            }
             params_file::apply(&mut next, name, &to_param_value(value))
                 .map_err(|e| e.to_string())?;
         }
@@ -299,6 +318,18 @@ mod tests {
             ])
             .unwrap_err();
         assert!(e.contains("mass"), "{e}");
+        assert_eq!(b.current().revision, 1);
+        // the store's type rule applies to the whole set: an integer for a double refuses it
+        let e = b
+            .apply_all(&[
+                ("h3".to_string(), ParameterValue::Double(20.0)),
+                ("mass".to_string(), ParameterValue::Integer(1200)),
+            ])
+            .unwrap_err();
+        assert!(e.contains("`mass` is a double"), "{e}");
+        assert!(b
+            .apply_all(&[("epsilon_points".to_string(), ParameterValue::Double(7.0))])
+            .is_err());
         assert_eq!(b.current().revision, 1);
         assert_eq!(b.current().config.get("h3"), Some(1e6));
     }
