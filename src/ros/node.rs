@@ -18,7 +18,7 @@
 //!   continued branch of the last finished computation; every bad request gets
 //!   `success = false` and the reason. A task of its own takes the requests out of the DDS
 //!   reader the moment they arrive and queues them in arrival order (see
-//!   `receive_orbit_requests`: RustDDS drops samples a reader leaves untaken too long).
+//!   [`receive_requests`]: RustDDS drops samples a reader leaves untaken too long).
 
 use super::args::{self, RosArgs};
 use super::messages::{
@@ -615,20 +615,25 @@ fn samples_that_fit(orbits: usize) -> usize {
     }
 }
 
-/// Takes every `~/get_orbit` request out of the DDS reader as soon as it arrives and queues it
-/// for [`serve_orbits`]. RustDDS 0.15 trims a topic's reader cache to its newest 64 samples
-/// (garbage collection every 4 s), taken by the reader or not, and hands a reliable reader the
-/// pending samples writer by writer in GUID order. A server that took the next request only after
-/// answering the previous one left the requests of the clients last in that order waiting while
-/// the others' kept coming, until the collection dropped them, after RustDDS had acknowledged
-/// them (so the clients' Fast DDS never sent them again): 2–16 of 1000 calls with 20 clients
-/// (docs/ros.md). Taken at once, a request can be dropped only if 64 arrive between two wake-ups
-/// of this task; the queue also serves the requests in arrival order.
-async fn receive_orbit_requests(
-    server: Arc<Server<GetOrbitRequest, GetOrbitResponse>>,
-    queue: mpsc::Sender<(ros2_client::RmwRequestId, GetOrbitRequest)>,
+/// Takes every request of `server` out of the DDS reader as soon as it arrives and queues it
+/// (for `~/get_orbit` and the six parameter services). RustDDS 0.15 trims a topic's reader cache
+/// to its newest 64 samples (garbage collection every 4 s), taken by the reader or not, and hands
+/// a reliable reader the pending samples writer by writer in GUID order. A server that took the
+/// next request only after answering the previous one left the requests of the clients last in
+/// that order waiting while the others' kept coming, until the collection dropped them, after
+/// RustDDS had acknowledged them (so the clients' Fast DDS never sent them again): 2–16 of 1000
+/// `~/get_orbit` calls with 20 clients (docs/ros.md). Taken at once, a request can be dropped
+/// only if 64 arrive between two wake-ups of this task; the queue also serves the requests in
+/// arrival order. `what` names the service in the log.
+pub async fn receive_requests<Req, Resp>(
+    server: Arc<Server<Req, Resp>>,
+    queue: mpsc::Sender<(ros2_client::RmwRequestId, Req)>,
+    what: &'static str,
     log: Log,
-) {
+) where
+    Req: ros2_client::Message + 'static,
+    Resp: ros2_client::Message + 'static,
+{
     loop {
         match server.async_receive_request().await {
             Ok(r) => {
@@ -637,7 +642,7 @@ async fn receive_orbit_requests(
                 }
             }
             Err(e) => {
-                log.warn(&format!("get_orbit: bad request: {e:?}"));
+                log.warn(&format!("{what}: bad request: {e:?}"));
                 // a reader that keeps failing must not spin
                 tokio::time::sleep(Duration::from_millis(100)).await;
             }
@@ -646,7 +651,7 @@ async fn receive_orbit_requests(
 }
 
 /// Requests queued for [`serve_orbits`] (small structs). Only when this many wait unanswered does
-/// [`receive_orbit_requests`] stop draining the DDS reader.
+/// [`receive_requests`] stop draining the DDS reader.
 const REQUEST_QUEUE: usize = 1024;
 
 /// Answers queued `~/get_orbit` requests, in arrival order, up to one per free core at a time
@@ -659,7 +664,12 @@ async fn serve_orbits(
 ) {
     let server = Arc::new(server);
     let (tx, mut rx) = mpsc::channel(REQUEST_QUEUE);
-    tokio::spawn(receive_orbit_requests(Arc::clone(&server), tx, log.clone()));
+    tokio::spawn(receive_requests(
+        Arc::clone(&server),
+        tx,
+        "get_orbit",
+        log.clone(),
+    ));
     let cores = Arc::new(tokio::sync::Semaphore::new(crate::parallel::free_cores()));
     while let Some((id, req)) = rx.recv().await {
         // the next request starts only when a core is free: requests start in arrival order

@@ -8,16 +8,16 @@
 //! carry the unit, meaning and range of each parameter, and an atomic set is checked as a
 //! whole ([`Bridge::apply_all`]). Requests are taken out of the DDS reader the moment they arrive
 //! and answered in arrival order, as for `~/get_orbit` (RustDDS drops samples a reader leaves
-//! untaken, see `receive_orbit_requests` in [`super::node`]). Measured against 20 rclpy clients
+//! untaken, see [`receive_requests`]). Measured against 20 rclpy clients
 //! calling `get_parameters` 30 times each at once: with the clients' default depth 10 about 1 %
 //! of calls go unanswered with these services and with ros2-client's alike (a client-side
 //! limit, docs/ros.md), with depth 100 none. Values still live in ros2-client's parameter store
 //! (the node's local `get_parameter` / `set_parameter`), which runs the [`Bridge`] validator and
 //! set action and publishes `/parameter_events`.
 
-use super::node::{service_qos, Log};
+use super::node::{receive_requests, service_qos, Log};
 use super::params::Bridge;
-use crate::config::{self, ParamKind, PARAMS};
+use crate::config::{self, ParamKind};
 use crate::params_file::USE_SIM_TIME;
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces::{
@@ -84,23 +84,7 @@ fn serve<Req, Resp>(
 {
     let server = Arc::new(server);
     let (tx, mut rx) = mpsc::channel(QUEUE);
-    let (reader, rlog) = (Arc::clone(&server), log.clone());
-    tokio::spawn(async move {
-        loop {
-            match reader.async_receive_request().await {
-                Ok(r) => {
-                    if tx.send(r).await.is_err() {
-                        return;
-                    }
-                }
-                Err(e) => {
-                    rlog.warn(&format!("{what}: bad request: {e:?}"));
-                    // a reader that keeps failing must not spin
-                    tokio::time::sleep(std::time::Duration::from_millis(100)).await;
-                }
-            }
-        }
-    });
+    tokio::spawn(receive_requests(Arc::clone(&server), tx, what, log.clone()));
     tokio::spawn(async move {
         while let Some((id, req)) = rx.recv().await {
             let resp = answer(req);
@@ -308,15 +292,12 @@ pub fn spawn(servers: ParamServers, node: Arc<Node>, bridge: Arc<Bridge>, log: L
             values: req.names.iter().map(|name| descriptor(name)).collect(),
         }
     });
-    // every parameter of the node has a descriptor
-    debug_assert!(PARAMS
-        .iter()
-        .all(|p| descriptor(p.name).r#type != raw::ParameterType::NOT_SET));
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::PARAMS;
 
     #[test]
     fn every_parameter_is_described_with_its_type_unit_and_range() {

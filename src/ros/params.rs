@@ -69,18 +69,30 @@ pub fn candidate(current: &Config, name: &str, value: &ParameterValue) -> Result
             )),
         };
     }
+    let mut c = *current;
+    set_one(&mut c, name, value)?;
+    whole_set_ok(&c, &format!("`{name}` = {value:?}"))?;
+    Ok(c)
+}
+
+/// Stores `value` under `name` in `c` with the parameter files' type rules (no whole-set
+/// check), refusing `NotSet` (a parameter cannot be undeclared).
+fn set_one(c: &mut Config, name: &str, value: &ParameterValue) -> Result<(), String> {
     if matches!(value, ParameterValue::NotSet) {
         return Err(format!(
             "parameter `{name}` cannot be undeclared: every parameter of the node is required"
         ));
     }
-    let mut c = *current;
-    params_file::apply(&mut c, name, &to_param_value(value)).map_err(|e| e.to_string())?;
+    params_file::apply(c, name, &to_param_value(value)).map_err(|e| e.to_string())
+}
+
+/// The whole-set rule of every change: `c` passes [`Config::validate`] and has a Hopf point;
+/// `what` names the change in the refusal.
+fn whole_set_ok(c: &Config, what: &str) -> Result<(), String> {
     c.validate().map_err(|e| e.to_string())?;
-    hopf::analyse(&c.wheelset).map_err(|e| {
-        format!("refused: with `{name}` = {value:?} the wheelset has no Hopf point: {e}")
-    })?;
-    Ok(c)
+    hopf::analyse(&c.wheelset)
+        .map(|_| ())
+        .map_err(|e| format!("refused: with {what} the wheelset has no Hopf point: {e}"))
 }
 
 #[derive(Debug)]
@@ -162,11 +174,8 @@ impl Bridge {
                 candidate(&next, name, value)?;
                 continue;
             }
-            if matches!(value, ParameterValue::NotSet) {
-                return Err(format!(
-                    "parameter `{name}` cannot be undeclared: every parameter of the node is required"
-                ));
-            }
+            // refuses NotSet, unknown names and wrong kinds of value with the usual messages
+            set_one(&mut next, name, value)?;
             // ROS types, strictly, as the parameter store checks them when the values are
             // stored afterwards (a double stays a double, a count an integer): a type the store
             // would refuse must refuse the whole set before anything changes
@@ -186,32 +195,17 @@ impl Bridge {
                     }
                 ));
             }
-            params_file::apply(&mut next, name, &to_param_value(value))
-                .map_err(|e| e.to_string())?;
         }
-        next.validate().map_err(|e| e.to_string())?;
-        hopf::analyse(&next.wheelset).map_err(|e| {
-            format!("refused: with these values the wheelset has no Hopf point: {e}")
-        })?;
-        if next != st.job.config {
-            st.job = Job {
-                revision: st.job.revision.wrapping_add(1),
-                config: next,
-            };
-            self.latest.store(st.job.revision, Ordering::SeqCst);
-            let _ = self.jobs.send(st.job);
-        }
+        whole_set_ok(&next, "these values")?;
+        self.commit(&mut st, next);
         Ok(())
     }
 
-    /// ros2-client's parameter set action: store the value (checking the whole set again, as an
-    /// atomic multi-parameter set validates each value against the old set) and, if the set
-    /// changed, start a computation. Setting a parameter to its current value changes nothing.
-    pub fn apply(&self, name: &str, value: &ParameterValue) -> Result<(), String> {
-        let mut st = self.lock();
-        let next = candidate(&st.job.config, name, value)?;
+    /// Makes `next` the current set with a new revision and hands it to the worker, if it
+    /// differs from the current one (setting a value to what it is changes nothing).
+    fn commit(&self, st: &mut State, next: Config) {
         if next == st.job.config {
-            return Ok(());
+            return;
         }
         st.job = Job {
             revision: st.job.revision.wrapping_add(1),
@@ -220,6 +214,15 @@ impl Bridge {
         self.latest.store(st.job.revision, Ordering::SeqCst);
         // The worker holds the receiver for the node's lifetime; after shutdown nobody listens.
         let _ = self.jobs.send(st.job);
+    }
+
+    /// ros2-client's parameter set action: store the value (checking the whole set again, as an
+    /// atomic multi-parameter set validates each value against the old set) and, if the set
+    /// changed, start a computation. Setting a parameter to its current value changes nothing.
+    pub fn apply(&self, name: &str, value: &ParameterValue) -> Result<(), String> {
+        let mut st = self.lock();
+        let next = candidate(&st.job.config, name, value)?;
+        self.commit(&mut st, next);
         Ok(())
     }
 }
