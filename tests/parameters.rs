@@ -423,8 +423,7 @@ fn a_sweep_or_simulation_that_blows_up_stops_with_a_clear_status() {
     assert!(e.contains("failed after t ="), "{e}");
     // and through the CLI: exit 0 with the points that converged (none here), the reason as
     // the table's last line, and for JSON as `stopped` with a note on stderr
-    let (code, out, err) = cli(&[
-        "branch",
+    let softening = [
         "-p",
         "h3=-1000",
         "-p",
@@ -433,7 +432,8 @@ fn a_sweep_or_simulation_that_blows_up_stops_with_a_clear_status() {
         "epsilon_max=2",
         "-p",
         "epsilon_points=20",
-    ]);
+    ];
+    let (code, out, err) = cli(&[&["branch"], &softening[..]].concat());
     assert_eq!(code, 0);
     let last = out.lines().last().unwrap_or_default();
     assert!(last.contains("initial-value problem (45) failed"), "{out}");
@@ -441,18 +441,7 @@ fn a_sweep_or_simulation_that_blows_up_stops_with_a_clear_status() {
         !err.contains("panicked") && !err.contains("(45) failed"),
         "{err}"
     );
-    let (code, out, err) = cli(&[
-        "branch",
-        "--json",
-        "-p",
-        "h3=-1000",
-        "-p",
-        "p3=300",
-        "-p",
-        "epsilon_max=2",
-        "-p",
-        "epsilon_points=20",
-    ]);
+    let (code, out, err) = cli(&[&["branch", "--json"], &softening[..]].concat());
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let stopped = &v["stopped"];
