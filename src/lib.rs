@@ -15,6 +15,9 @@
 //! - [`orbit`]: orbits, their amplitudes and the orbit at a requested forward speed;
 //! - [`continuation`]: the branch past Weber's reach (Newton shooting, pseudo-arclength) with
 //!   Floquet multipliers, folds and other special points;
+//! - [`flange`]: the flange contact force φ(z) of issue 11 and the flanged vector field;
+//! - [`mesh`]: step meshes that resolve the flange contact, fixed per Newton solve;
+//! - [`flange_branch`]: the flanged branch, located folds and multiplier crossings, critical speeds;
 //! - [`simulate`]: direct simulation (time series);
 //! - [`parallel`]: independent cases on the free cores.
 
@@ -26,7 +29,10 @@ pub mod cli;
 pub mod config;
 pub mod continuation;
 pub mod figures;
+pub mod flange;
+pub mod flange_branch;
 pub mod hopf;
+pub mod mesh;
 pub mod model;
 pub mod ode;
 pub mod orbit;

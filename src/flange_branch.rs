@@ -1,0 +1,893 @@
+//! The branch of periodic orbits with flange contact, its located special points and the
+//! critical speeds (issue 11).
+//!
+//! Newton shooting with pseudo-arclength continuation in Γ, as in [`crate::continuation`], on
+//! the flanged vector field ([`crate::flange::FlangedWheelset`]) and on a step mesh that
+//! resolves the contact ([`crate::mesh`]): the mesh is built from the last accepted orbit and
+//! fixed during each Newton solve. Unknowns, scaled: `u = (s/σ, T/T0, Γ/Γ0)` with `σ` the
+//! clearance `d` (so that the approach to the flange and the run along it weigh alike in the
+//! arclength; `σ = 1` without a flange).
+//!
+//! **Special points are located, not only detected**: between two branch points where a test
+//! function changes sign, the branch is followed on hyperplanes normal to their chord (with the
+//! mesh of the later point fixed), and the Illinois method (a safeguarded secant) drives the
+//! test function to zero:
+//! - fold (limit point in speed): the Γ component of the branch tangent;
+//! - a real multiplier through +1 without a fold (branch point): `Π(μ_i − 1)`;
+//! - period doubling (a real multiplier through −1): `Π(μ_i + 1)`;
+//! - torus (a complex pair through the unit circle): `Π_{i<j}(μ_i μ_j − 1)` with a complex pair;
+//!
+//! over the three non-trivial multipliers `μ_i`. A fold's speed is also found, independently
+//! of the tangent, as the extremum of Γ along the same sections by golden-section search
+//! ([`LocatedPoint::bisection_speed`]).
+//!
+//! **Critical speeds**: the linear one is V0 (the Hopf point); the nonlinear one is the lowest
+//! speed with a stable periodic orbit on the branch (V0 for a supercritical Hopf point with no
+//! fold below it); between the two the wheelset is bistable.
+
+use crate::config::BranchSettings;
+use crate::flange::{Flange, FlangedWheelset};
+use crate::hopf::HopfPoint;
+use crate::mesh::{self, Mesh, MeshSpec};
+use crate::model::{Mat4, State, WheelsetParams};
+use crate::ode::{OdeError, Stats, System};
+use crate::orbit::{floquet_multipliers, Extrema};
+use nalgebra::{SMatrix, SVector};
+use num_complex::Complex64 as C64;
+use serde::Serialize;
+use std::fmt;
+
+type V6 = SVector<f64, 6>;
+type V5 = SVector<f64, 5>;
+type J56 = SMatrix<f64, 5, 6>;
+
+/// Why a flanged-branch computation failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FlangeBranchError {
+    /// An integration over one period failed.
+    Integration {
+        /// Reciprocal speed (s⁻¹).
+        gamma: f64,
+        /// The integrator's error.
+        error: OdeError,
+    },
+    /// An iterate left the domain (`T ≤ 0`, `Γ ≤ 0` or a non-finite state).
+    OutOfDomain {
+        /// Period (s).
+        period: f64,
+        /// Reciprocal speed (s⁻¹).
+        gamma: f64,
+    },
+    /// Newton's method did not converge (or its matrix was singular).
+    NotConverged {
+        /// What was being solved.
+        what: &'static str,
+        /// Forward speed of the last iterate (m/s).
+        speed: f64,
+    },
+}
+
+impl fmt::Display for FlangeBranchError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Integration { gamma, error } => {
+                write!(f, "integration at Gamma = {gamma:.6} 1/s: {error}")
+            }
+            Self::OutOfDomain { period, gamma } => write!(
+                f,
+                "left the domain: T = {period:e} s, Gamma = {gamma:e} 1/s"
+            ),
+            Self::NotConverged { what, speed } => {
+                write!(f, "{what} did not converge near V = {speed:.6} m/s")
+            }
+        }
+    }
+}
+
+impl std::error::Error for FlangeBranchError {}
+
+/// One periodic orbit of the flanged branch.
+#[derive(Debug, Clone, Serialize)]
+pub struct FlangePoint {
+    /// Forward speed V (m/s).
+    pub speed: f64,
+    /// Reciprocal speed Γ (s⁻¹).
+    pub gamma: f64,
+    /// `Γ/Γ0 = V0/V`.
+    pub gamma_ratio: f64,
+    /// Period T (s).
+    pub period: f64,
+    /// `max|z|` (nondimensional, `y/b`).
+    pub lateral_amplitude: f64,
+    /// `max|y| = b·max|z|` (m).
+    pub lateral_amplitude_m: f64,
+    /// Flange penetration `max(max|y| − clearance, 0)` (m).
+    pub flange_penetration_m: f64,
+    /// `max|ż|` (s⁻¹).
+    pub lateral_velocity_amplitude: f64,
+    /// `max|θ|` (rad).
+    pub yaw_amplitude: f64,
+    /// `max|θ̇|` (rad/s).
+    pub yaw_rate_amplitude: f64,
+    /// The non-trivial multiplier of largest modulus.
+    #[serde(serialize_with = "crate::hopf::serialize_multiplier")]
+    pub floquet_multiplier: C64,
+    /// All four Floquet multipliers, the trivial one first.
+    #[serde(serialize_with = "crate::hopf::serialize_complex4")]
+    pub multipliers: [C64; 4],
+    /// All non-trivial multipliers inside the unit circle.
+    pub stable: bool,
+    /// Initial state `s` (`z(0) = 0`).
+    pub initial_state: [f64; 4],
+    /// Γ component of the unit tangent (scaled unknowns): its sign change marks a fold.
+    pub tangent_gamma: f64,
+    /// Newton iterations of the corrector.
+    pub iterations: usize,
+    /// Closure `‖x(T; s) − s‖/‖s‖`.
+    pub residual: f64,
+    /// Integrator steps over the period (the mesh).
+    pub steps: usize,
+    /// Scaled unknowns.
+    #[serde(skip)]
+    pub u: V6,
+    /// Unit tangent (scaled unknowns).
+    #[serde(skip)]
+    pub tangent: V6,
+    /// The mesh this orbit was computed on.
+    #[serde(skip)]
+    pub mesh: Mesh,
+    /// `(τ, z)` at the mesh nodes (the reference of the next mesh).
+    #[serde(skip)]
+    pub nodes: Vec<(f64, f64)>,
+}
+
+impl FlangePoint {
+    /// The test functions `[Γ tangent, Π(μ−1), Π(μ+1), Π(μiμj−1)]` (last: NaN without a
+    /// complex pair).
+    fn tests(&self) -> [f64; 4] {
+        let m = &self.multipliers[1..];
+        let plus: C64 = m.iter().map(|x| x - 1.0).product();
+        let minus: C64 = m.iter().map(|x| x + 1.0).product();
+        let complex = m.iter().any(|x| x.im.abs() > 1e-9 * x.norm().max(1e-300));
+        let torus = if complex {
+            let mut p = C64::new(1.0, 0.0);
+            for i in 0..3 {
+                for j in i + 1..3 {
+                    p *= m[i] * m[j] - 1.0;
+                }
+            }
+            p.re
+        } else {
+            f64::NAN
+        };
+        [self.tangent_gamma, plus.re, minus.re, torus]
+    }
+}
+
+/// Kind of a located special point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpecialKind {
+    /// Limit point in speed (saddle-node of cycles): a multiplier passes +1.
+    Fold,
+    /// A real multiplier through +1 without a fold.
+    BranchPoint,
+    /// A real multiplier through −1.
+    PeriodDoubling,
+    /// A complex pair through the unit circle (Neimark–Sacker).
+    Torus,
+}
+
+/// A special point located on the branch.
+#[derive(Debug, Clone, Serialize)]
+pub struct LocatedPoint {
+    /// What happens there.
+    pub kind: SpecialKind,
+    /// Index in the branch of the point after it.
+    pub index: usize,
+    /// The orbit at the special point (speed, period, amplitudes, multipliers).
+    pub orbit: FlangePoint,
+    /// The test function there (zero up to the location's accuracy).
+    pub test_function: f64,
+    /// For a fold: the extremum of the speed along the same sections by golden-section search
+    /// (m/s), an independent location.
+    pub bisection_speed: Option<f64>,
+    /// Sections solved to locate it.
+    pub sections: usize,
+    /// Stability of the branch after it (towards `index`).
+    pub stable_after: bool,
+}
+
+/// Why the continuation ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum End {
+    /// V/V0 reached `max_speed_ratio` or its reciprocal.
+    MaxSpeedRatio,
+    /// max|z| reached `max_lateral_amplitude`.
+    MaxLateralAmplitude,
+    /// `continuation_max_points` reached.
+    MaxPoints,
+    /// The corrector kept failing.
+    StepTooSmall(String),
+}
+
+/// The flanged branch.
+#[derive(Debug, Clone, Serialize)]
+pub struct FlangeBranch {
+    /// The Hopf point (unchanged by the flange).
+    pub hopf: HopfPoint,
+    /// The orbits in order along the branch, from the Hopf point.
+    pub points: Vec<FlangePoint>,
+    /// Located folds and multiplier crossings.
+    pub special_points: Vec<LocatedPoint>,
+    /// Why it stopped.
+    pub end: End,
+    /// Integrator work.
+    #[serde(skip)]
+    pub stats: Stats,
+}
+
+/// The critical speeds of a branch.
+#[derive(Debug, Clone, Serialize)]
+pub struct CriticalSpeeds {
+    /// Linear critical speed V0 (m/s): the Hopf point.
+    pub linear: f64,
+    /// Nonlinear critical speed (m/s): the lowest speed with a stable periodic orbit on the
+    /// branch; `None` if the branch has no stable orbit.
+    pub nonlinear: Option<f64>,
+    /// What sets the nonlinear critical speed: `"hopf"`, `"fold"`, another special kind, or
+    /// `"branch_point"` for a computed orbit (`"point"`).
+    pub nonlinear_from: String,
+    /// `[nonlinear, linear]` (m/s) when the first is below the second: both the straight run
+    /// and a hunting orbit are stable there.
+    pub bistable_range: Option<[f64; 2]>,
+}
+
+/// One flanged periodic-orbit problem.
+pub struct Problem<'a> {
+    /// Wheelset.
+    pub params: &'a WheelsetParams,
+    /// Its Hopf point.
+    pub hopf: &'a HopfPoint,
+    /// The flange.
+    pub flange: Flange,
+    /// How meshes are built.
+    pub spec: MeshSpec,
+    /// Scale `σ` of the state unknowns.
+    pub scale: f64,
+}
+
+struct Eval {
+    g: V5,
+    j: J56,
+    phi: Mat4,
+    extrema: Extrema,
+    nodes: Vec<(f64, f64)>,
+}
+
+struct Constraint {
+    c: V6,
+    value: f64,
+}
+
+impl<'a> Problem<'a> {
+    /// The problem for `params` with `flange` and `base` steps per period away from the flange.
+    pub fn new(
+        params: &'a WheelsetParams,
+        hopf: &'a HopfPoint,
+        flange: Flange,
+        base: usize,
+    ) -> Self {
+        Self {
+            params,
+            hopf,
+            flange,
+            spec: MeshSpec::with_base(base),
+            scale: if flange.is_none() { 1.0 } else { flange.d },
+        }
+    }
+
+    fn sys(&self, gamma: f64) -> FlangedWheelset<'a> {
+        FlangedWheelset {
+            params: self.params,
+            flange: self.flange,
+            gamma,
+        }
+    }
+
+    fn split(&self, u: &V6) -> (State, f64, f64) {
+        let s = State::new(u[0], u[1], u[2], u[3]) * self.scale;
+        (s, u[4] * self.hopf.period0, u[5] * self.hopf.gamma0)
+    }
+
+    fn to_u(&self, s: &State, period: f64, gamma: f64) -> V6 {
+        let s = s / self.scale;
+        V6::from_column_slice(&[
+            s[0],
+            s[1],
+            s[2],
+            s[3],
+            period / self.hopf.period0,
+            gamma / self.hopf.gamma0,
+        ])
+    }
+
+    fn evaluate(&self, u: &V6, mesh: &Mesh, stats: &mut Stats) -> Result<Eval, FlangeBranchError> {
+        let (s, period, gamma) = self.split(u);
+        if !(period > 0.0 && gamma > 0.0 && s.iter().all(|v| v.is_finite())) {
+            return Err(FlangeBranchError::OutOfDomain { period, gamma });
+        }
+        let sys = self.sys(gamma);
+        let mut extrema = Extrema::default();
+        extrema.start(&sys, &s);
+        let mut nodes = Vec::with_capacity(mesh.steps() + 1);
+        nodes.push((0.0, s[0]));
+        let mut t = 0.0;
+        let (x, d) =
+            mesh::integrate_sensitivity_observed(&sys, &s, period, mesh, stats, |a, b, h| {
+                extrema.step(&sys, a, b, h);
+                t += h;
+                nodes.push((t / period, b[0]));
+            })
+            .map_err(|error| FlangeBranchError::Integration { gamma, error })?;
+        if let Some(last) = nodes.last_mut() {
+            last.0 = 1.0;
+        }
+        let phi: Mat4 = d.fixed_view::<4, 4>(0, 0).into_owned();
+        let sc = self.scale;
+        let mut g = V5::zeros();
+        g.fixed_rows_mut::<4>(0).copy_from(&((x - s) / sc));
+        g[4] = u[0];
+        let mut j = J56::zeros();
+        j.fixed_view_mut::<4, 4>(0, 0)
+            .copy_from(&(phi - Mat4::identity()));
+        j.fixed_view_mut::<4, 1>(0, 4)
+            .copy_from(&(sys.f(&x) * (self.hopf.period0 / sc)));
+        j.fixed_view_mut::<4, 1>(0, 5)
+            .copy_from(&(d.column(4) * (self.hopf.gamma0 / sc)));
+        j[(4, 0)] = 1.0;
+        Ok(Eval {
+            g,
+            j,
+            phi,
+            extrema,
+            nodes,
+        })
+    }
+
+    /// Newton on closure + phase + `constraint`: converged when the relative closure is
+    /// ≤ 1e-12 and the update ≤ 1e-11·|u|.
+    fn correct(
+        &self,
+        mut v: V6,
+        constraint: &Constraint,
+        mesh: &Mesh,
+        stats: &mut Stats,
+    ) -> Result<(V6, usize, Eval, f64), FlangeBranchError> {
+        let fail = |v: &V6| FlangeBranchError::NotConverged {
+            what: "Newton shooting",
+            speed: self.params.speed_from_gamma(v[5] * self.hopf.gamma0),
+        };
+        for it in 1..=12 {
+            let ev = self.evaluate(&v, mesh, stats)?;
+            let res = ev.g.fixed_rows::<4>(0).norm() / v.fixed_rows::<4>(0).norm();
+            let mut a = SMatrix::<f64, 6, 6>::zeros();
+            a.fixed_view_mut::<5, 6>(0, 0).copy_from(&ev.j);
+            a.set_row(5, &constraint.c.transpose());
+            let mut rhs = V6::zeros();
+            rhs.fixed_rows_mut::<5>(0).copy_from(&(-ev.g));
+            rhs[5] = constraint.value - constraint.c.dot(&v);
+            let du = a.lu().solve(&rhs).ok_or_else(|| fail(&v))?;
+            if !du.iter().all(|x| x.is_finite()) {
+                return Err(fail(&v));
+            }
+            if res <= 1e-12 && du.norm() <= 1e-11 * v.norm() {
+                return Ok((v, it, ev, res));
+            }
+            v += du;
+        }
+        Err(fail(&v))
+    }
+
+    /// [`Self::correct`] on `mesh`, then, if the mesh built from the converged orbit itself
+    /// differs, once more on that one (so that an orbit's mesh has its own kinks as nodes, to
+    /// the accuracy of one solve): returns the mesh used last.
+    fn correct_remeshed(
+        &self,
+        v: V6,
+        constraint: &Constraint,
+        mesh: &Mesh,
+        stats: &mut Stats,
+    ) -> Result<(V6, usize, Eval, f64, Mesh), FlangeBranchError> {
+        let (v, it, ev, res) = self.correct(v, constraint, mesh, stats)?;
+        let own = Mesh::graded(&self.flange, &ev.nodes, &self.spec);
+        if own == *mesh {
+            return Ok((v, it, ev, res, own));
+        }
+        let (v2, it2, ev2, res2) = self.correct(v, constraint, &own, stats)?;
+        Ok((v2, it + it2, ev2, res2, own))
+    }
+
+    fn tangent(j: &J56, t_prev: &V6) -> Option<V6> {
+        let mut a = SMatrix::<f64, 6, 6>::zeros();
+        a.fixed_view_mut::<5, 6>(0, 0).copy_from(j);
+        a.set_row(5, &t_prev.transpose());
+        let mut b = V6::zeros();
+        b[5] = 1.0;
+        let t = a.lu().solve(&b)?;
+        let t = t / t.norm();
+        Some(if t.dot(t_prev) < 0.0 { -t } else { t })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn make_point(
+        &self,
+        v: &V6,
+        ev: Eval,
+        t: V6,
+        iterations: usize,
+        residual: f64,
+        mesh: &Mesh,
+        stats: &mut Stats,
+    ) -> Result<FlangePoint, FlangeBranchError> {
+        let (s, period, gamma) = self.split(v);
+        let amps = ev
+            .extrema
+            .amplitudes(&self.sys(gamma), stats)
+            .map_err(|error| FlangeBranchError::Integration { gamma, error })?;
+        let multipliers = floquet_multipliers(&ev.phi);
+        let b = self.params.semi_gauge;
+        let pen = if self.flange.is_none() {
+            0.0
+        } else {
+            (amps.lateral_amplitude - self.flange.d).max(0.0) * b
+        };
+        Ok(FlangePoint {
+            speed: self.params.speed_from_gamma(gamma),
+            gamma,
+            gamma_ratio: v[5],
+            period,
+            lateral_amplitude: amps.lateral_amplitude,
+            lateral_amplitude_m: amps.lateral_amplitude * b,
+            flange_penetration_m: pen,
+            lateral_velocity_amplitude: amps.lateral_velocity_amplitude,
+            yaw_amplitude: amps.yaw_amplitude,
+            yaw_rate_amplitude: amps.yaw_rate_amplitude,
+            floquet_multiplier: multipliers[1],
+            multipliers,
+            stable: multipliers[1..].iter().all(|m| m.norm() < 1.0),
+            initial_state: [s[0], s[1], s[2], s[3]],
+            tangent_gamma: t[5],
+            iterations,
+            residual,
+            steps: mesh.steps(),
+            u: *v,
+            tangent: t,
+            mesh: mesh.clone(),
+            nodes: ev.nodes,
+        })
+    }
+
+    /// The orbit of leading-order amplitude `eps` (Weber's `ε = pᵀs`) solved at fixed ε.
+    fn at_epsilon(
+        &self,
+        eps: f64,
+        guess: Option<&V6>,
+        stats: &mut Stats,
+    ) -> Result<FlangePoint, FlangeBranchError> {
+        let h = self.hopf;
+        let u0 = guess
+            .copied()
+            .unwrap_or_else(|| self.to_u(&(h.p * eps), h.period0, h.gamma0 + h.eta0 * eps * eps));
+        let mut c = V6::zeros();
+        c.fixed_rows_mut::<4>(0).copy_from(&(h.p * self.scale));
+        let mesh = Mesh::Uniform(self.spec.base);
+        let (v, it, ev, res) = self.correct(u0, &Constraint { c, value: eps }, &mesh, stats)?;
+        let mut t0 = V6::zeros();
+        t0.fixed_rows_mut::<4>(0).copy_from(&h.p);
+        let t = Self::tangent(&ev.j, &t0).ok_or(FlangeBranchError::NotConverged {
+            what: "the tangent",
+            speed: h.critical_speed,
+        })?;
+        self.make_point(&v, ev, t, it, res, &mesh, stats)
+    }
+
+    /// The branch from the Hopf point to `settings.max_speed_ratio` (or its reciprocal), with
+    /// every special point located.
+    pub fn branch(&self, settings: &BranchSettings) -> Result<FlangeBranch, FlangeBranchError> {
+        let mut stats = Stats::default();
+        let h = self.hopf;
+        // two starting orbits at a fifth and two fifths of the clearance (or ε = 0.02, 0.04)
+        let eps1 = if self.flange.is_none() {
+            0.02
+        } else {
+            (0.2 * self.flange.d / h.lateral_amplitude_per_epsilon).min(0.02)
+        };
+        let a = self.at_epsilon(eps1, None, &mut stats)?;
+        let g2 = {
+            let (s, t, g) = self.split(&a.u);
+            let (_, t0, g0) = (0, h.period0, h.gamma0);
+            self.to_u(&(s * 2.0), t0 + (t - t0) * 4.0, g0 + (g - g0) * 4.0)
+        };
+        let b = self.at_epsilon(2.0 * eps1, Some(&g2), &mut stats)?;
+        let mut step = settings.continuation_step.min((b.u - a.u).norm());
+        let mut points = vec![a, b];
+        let end;
+        loop {
+            let last = points.last().expect("two points");
+            if points.len() >= settings.continuation_max_points {
+                end = End::MaxPoints;
+                break;
+            }
+            let u = last.u;
+            step = step.min(settings.continuation_step * 10.0 * u.norm().max(1.0));
+            let mesh = Mesh::graded(&self.flange, &last.nodes, &self.spec);
+            let t = last.tangent;
+            let u_pred = u + t * step;
+            let constraint = Constraint {
+                c: t,
+                value: t.dot(&u_pred),
+            };
+            let corrected = self.correct_remeshed(u_pred, &constraint, &mesh, &mut stats);
+            let (v, iters, ev, res, mesh) = match corrected {
+                Ok(x) => x,
+                Err(e) => {
+                    step *= 0.5;
+                    if step < 1e-7 {
+                        end = End::StepTooSmall(e.to_string());
+                        break;
+                    }
+                    continue;
+                }
+            };
+            let Some(t_new) = Self::tangent(&ev.j, &t) else {
+                end = End::StepTooSmall("singular tangent system".into());
+                break;
+            };
+            let dist = (v - u_pred).norm() / v.norm();
+            let mut factor = if dist > 0.0 {
+                (1e-4 / dist).sqrt().clamp(0.5, 2.0)
+            } else {
+                2.0
+            };
+            if iters >= 6 {
+                factor = factor.min(0.7);
+            }
+            let pt = self.make_point(&v, ev, t_new, iters, res, &mesh, &mut stats)?;
+            step *= factor;
+            let (ratio, amp) = (1.0 / pt.gamma_ratio, pt.lateral_amplitude);
+            points.push(pt);
+            if ratio >= settings.max_speed_ratio || ratio <= 1.0 / settings.max_speed_ratio {
+                end = End::MaxSpeedRatio;
+                break;
+            }
+            if amp >= settings.max_lateral_amplitude {
+                end = End::MaxLateralAmplitude;
+                break;
+            }
+        }
+        let mut special = Vec::new();
+        for i in 1..points.len() {
+            let (pa, pb) = (&points[i - 1], &points[i]);
+            let (ta, tb) = (pa.tests(), pb.tests());
+            let fold = ta[0].signum() != tb[0].signum();
+            let kinds = [
+                (fold, SpecialKind::Fold, 0),
+                (
+                    !fold && ta[1].signum() != tb[1].signum(),
+                    SpecialKind::BranchPoint,
+                    1,
+                ),
+                (
+                    ta[2].signum() != tb[2].signum(),
+                    SpecialKind::PeriodDoubling,
+                    2,
+                ),
+                (
+                    ta[3].is_finite() && tb[3].is_finite() && ta[3].signum() != tb[3].signum(),
+                    SpecialKind::Torus,
+                    3,
+                ),
+            ];
+            for (hit, kind, k) in kinds {
+                if hit {
+                    special.push(self.locate(pa, pb, kind, k, i, &mut stats)?);
+                }
+            }
+        }
+        Ok(FlangeBranch {
+            hopf: h.clone(),
+            points,
+            special_points: special,
+            end,
+            stats,
+        })
+    }
+
+    /// The orbit on the section `c·u = value` from `guess`, on `mesh`, with its tangent oriented
+    /// along `orient`.
+    fn section(
+        &self,
+        c: &V6,
+        value: f64,
+        guess: &V6,
+        orient: &V6,
+        mesh: &Mesh,
+        stats: &mut Stats,
+    ) -> Result<FlangePoint, FlangeBranchError> {
+        let (v, it, ev, res) = self.correct(*guess, &Constraint { c: *c, value }, mesh, stats)?;
+        let t = Self::tangent(&ev.j, orient).ok_or(FlangeBranchError::NotConverged {
+            what: "the tangent",
+            speed: self.params.speed_from_gamma(v[5] * self.hopf.gamma0),
+        })?;
+        self.make_point(&v, ev, t, it, res, mesh, stats)
+    }
+
+    /// Locates the zero of test function `k` between branch points `a` and `b` (Illinois on
+    /// hyperplanes normal to the chord, the mesh of `b` fixed).
+    fn locate(
+        &self,
+        a: &FlangePoint,
+        b: &FlangePoint,
+        kind: SpecialKind,
+        k: usize,
+        index: usize,
+        stats: &mut Stats,
+    ) -> Result<LocatedPoint, FlangeBranchError> {
+        let chord = b.u - a.u;
+        let c = chord / chord.norm();
+        let value = |x: f64| c.dot(&(a.u + chord * x));
+        // the finer of the two ends' meshes (a fold at first contact lies between an orbit
+        // inside the clearance and one in contact)
+        let mesh = if a.mesh.steps() > b.mesh.steps() {
+            a.mesh.clone()
+        } else {
+            b.mesh.clone()
+        };
+        let mut sections = 0;
+        let mut solve = |x: f64, guess: &V6, stats: &mut Stats| {
+            sections += 1;
+            self.section(&c, value(x), guess, &c, &mesh, stats)
+        };
+        let pa = solve(0.0, &a.u, stats)?;
+        let pb = solve(1.0, &b.u, stats)?;
+        let mut lo = (0.0f64, pa.tests()[k], pa);
+        let mut hi = (1.0, pb.tests()[k], pb);
+        let mut best = if lo.1.abs() < hi.1.abs() {
+            lo.2.clone()
+        } else {
+            hi.2.clone()
+        };
+        if lo.1 * hi.1 < 0.0 {
+            for _ in 0..60 {
+                if (hi.0 - lo.0).abs() <= 1e-12 {
+                    break;
+                }
+                let x = (lo.0 * hi.1 - hi.0 * lo.1) / (hi.1 - lo.1);
+                let guess = lo.2.u + (hi.2.u - lo.2.u) * ((x - lo.0) / (hi.0 - lo.0));
+                let p = solve(x, &guess, stats)?;
+                let f = p.tests()[k];
+                if f.abs() < best.tests()[k].abs() {
+                    best = p.clone();
+                }
+                if f == 0.0 {
+                    break;
+                }
+                if f * hi.1 < 0.0 {
+                    lo = (hi.0, hi.1, hi.2.clone());
+                } else {
+                    lo.1 *= 0.5;
+                }
+                hi = (x, f, p);
+            }
+        }
+        // independent location of a fold: the extremum of Γ along the same sections
+        let bisection_speed = if kind == SpecialKind::Fold {
+            let sign = if a.tangent_gamma > 0.0 { 1.0 } else { -1.0 };
+            // Γ rises (sign > 0) before the fold and falls after: maximise sign·Γ
+            let gr = 0.5 * (5f64.sqrt() - 1.0);
+            let (mut x0, mut x3) = (0.0f64, 1.0f64);
+            let mut x1 = x3 - gr * (x3 - x0);
+            let mut x2 = x0 + gr * (x3 - x0);
+            let guess = |x: f64| a.u + chord * x;
+            let mut f1 = sign * solve(x1, &guess(x1), stats)?.u[5];
+            let mut f2 = sign * solve(x2, &guess(x2), stats)?.u[5];
+            while x3 - x0 > 1e-7 {
+                if f1 > f2 {
+                    (x3, x2, f2) = (x2, x1, f1);
+                    x1 = x3 - gr * (x3 - x0);
+                    f1 = sign * solve(x1, &guess(x1), stats)?.u[5];
+                } else {
+                    (x0, x1, f1) = (x1, x2, f2);
+                    x2 = x0 + gr * (x3 - x0);
+                    f2 = sign * solve(x2, &guess(x2), stats)?.u[5];
+                }
+            }
+            let g = sign * f1.max(f2) * self.hopf.gamma0;
+            Some(self.params.speed_from_gamma(g))
+        } else {
+            None
+        };
+        let test_function = best.tests()[k];
+        Ok(LocatedPoint {
+            kind,
+            index,
+            stable_after: b.stable,
+            orbit: best,
+            test_function,
+            bisection_speed,
+            sections,
+        })
+    }
+
+    /// Every orbit of `branch` at forward speed `speed` (m/s): on each segment of the branch
+    /// whose speeds bracket it, the section (normal to the segment's chord) whose orbit has
+    /// `Γ = f k/(m V)` to 1e-13, by the Illinois method.
+    pub fn orbits_at_speed(
+        &self,
+        branch: &FlangeBranch,
+        speed: f64,
+    ) -> Result<Vec<FlangePoint>, FlangeBranchError> {
+        let target = self.params.gamma_from_speed(speed) / self.hopf.gamma0;
+        let mut stats = Stats::default();
+        let mut out: Vec<FlangePoint> = Vec::new();
+        for w in branch.points.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            if (a.u[5] - target) * (b.u[5] - target) > 0.0 {
+                continue;
+            }
+            let chord = b.u - a.u;
+            let c = chord / chord.norm();
+            let mesh = b.mesh.clone();
+            let mut solve = |x: f64, guess: &V6| {
+                self.section(&c, c.dot(&(a.u + chord * x)), guess, &c, &mesh, &mut stats)
+            };
+            let pa = solve(0.0, &a.u)?;
+            let pb = solve(1.0, &b.u)?;
+            let (mut lo, mut hi) = ((0.0f64, pa.u[5] - target, pa), (1.0, pb.u[5] - target, pb));
+            let mut best = if lo.1.abs() < hi.1.abs() {
+                lo.2.clone()
+            } else {
+                hi.2.clone()
+            };
+            for _ in 0..80 {
+                if (best.u[5] - target).abs() <= 1e-13 * target || lo.1 * hi.1 > 0.0 {
+                    break;
+                }
+                let x = (lo.0 * hi.1 - hi.0 * lo.1) / (hi.1 - lo.1);
+                let guess = lo.2.u + (hi.2.u - lo.2.u) * ((x - lo.0) / (hi.0 - lo.0));
+                let p = solve(x, &guess)?;
+                let f = p.u[5] - target;
+                if f.abs() < (best.u[5] - target).abs() {
+                    best = p.clone();
+                }
+                if f * hi.1 < 0.0 {
+                    lo = (hi.0, hi.1, hi.2.clone());
+                } else {
+                    lo.1 *= 0.5;
+                }
+                hi = (x, f, p);
+            }
+            if (best.u[5] - target).abs() > 1e-12 * target {
+                continue;
+            }
+            // the answer on its own mesh, at exactly the requested Γ
+            let best = self.at_gamma(&best, target, &mut stats)?;
+            if !out.iter().any(|q| {
+                (q.lateral_amplitude - best.lateral_amplitude).abs()
+                    <= 1e-9 * best.lateral_amplitude
+            }) {
+                out.push(best);
+            }
+        }
+        Ok(out)
+    }
+
+    /// The orbit near `point` at `Γ/Γ0 = ratio`, on the mesh built from it (re-built once more
+    /// if the solution's own mesh differs).
+    fn at_gamma(
+        &self,
+        point: &FlangePoint,
+        ratio: f64,
+        stats: &mut Stats,
+    ) -> Result<FlangePoint, FlangeBranchError> {
+        let mut c = V6::zeros();
+        c[5] = 1.0;
+        let mesh = Mesh::graded(&self.flange, &point.nodes, &self.spec);
+        let constraint = Constraint { c, value: ratio };
+        let (v, it, ev, res, mesh) = self.correct_remeshed(point.u, &constraint, &mesh, stats)?;
+        let t = Self::tangent(&ev.j, &point.tangent).ok_or(FlangeBranchError::NotConverged {
+            what: "the tangent",
+            speed: self.params.speed_from_gamma(v[5] * self.hopf.gamma0),
+        })?;
+        self.make_point(&v, ev, t, it, res, &mesh, stats)
+    }
+
+    /// The same orbit `point` re-solved at its own speed on a mesh `factor` times finer (each
+    /// step split): the finer discretisation of the accuracy checks.
+    pub fn refine_point(
+        &self,
+        point: &FlangePoint,
+        factor: usize,
+    ) -> Result<FlangePoint, FlangeBranchError> {
+        let mut c = V6::zeros();
+        c[5] = 1.0;
+        let mut stats = Stats::default();
+        let mesh = point.mesh.refined(factor);
+        self.section(&c, point.u[5], &point.u, &point.tangent, &mesh, &mut stats)
+    }
+}
+
+impl FlangeBranch {
+    /// The critical speeds (see the module documentation).
+    pub fn critical_speeds(&self) -> CriticalSpeeds {
+        let v0 = self.hopf.critical_speed;
+        let mut best: Option<(f64, String)> = if self.hopf.supercritical {
+            Some((v0, "hopf".into()))
+        } else {
+            None
+        };
+        let mut consider = |v: f64, from: &str| {
+            if best.as_ref().is_none_or(|(b, _)| v < *b) {
+                best = Some((v, from.to_string()));
+            }
+        };
+        for p in self.points.iter().filter(|p| p.stable) {
+            consider(p.speed, "point");
+        }
+        for sp in &self.special_points {
+            let before = self.points[sp.index - 1].stable;
+            if before || sp.stable_after {
+                let name = serde_json::to_value(sp.kind)
+                    .ok()
+                    .and_then(|v| v.as_str().map(String::from))
+                    .unwrap_or_default();
+                consider(sp.orbit.speed, &name);
+            }
+        }
+        let bistable_range = best
+            .as_ref()
+            .and_then(|(v, _)| (*v < v0).then_some([*v, v0]));
+        CriticalSpeeds {
+            linear: v0,
+            nonlinear: best.as_ref().map(|b| b.0),
+            nonlinear_from: best.map(|b| b.1).unwrap_or_else(|| "none".into()),
+            bistable_range,
+        }
+    }
+}
+
+/// Simulates the flanged wheelset at `gamma` from `x0` for `duration` s in steps of at most
+/// `h_max` s, returning `max|z|` over each window of `window` s.
+pub fn envelope(
+    params: &WheelsetParams,
+    flange: Flange,
+    gamma: f64,
+    x0: &State,
+    duration: f64,
+    h_max: f64,
+    window: f64,
+) -> Result<(Vec<f64>, State), OdeError> {
+    let sys = FlangedWheelset {
+        params,
+        flange,
+        gamma,
+    };
+    let per = (window / h_max).ceil() as usize;
+    let h = window / per as f64;
+    let windows = (duration / window).round() as usize;
+    let mut stats = Stats::default();
+    let mut x = *x0;
+    let mut out = Vec::with_capacity(windows);
+    for w in 0..windows {
+        let mut m = 0.0f64;
+        for i in 0..per {
+            x = crate::ode::step(&sys, &x, h, &mut stats)
+                .map_err(|e| e.at((w * per + i) as f64 * h))?;
+            m = m.max(x[0].abs());
+        }
+        out.push(m);
+    }
+    Ok((out, x))
+}

@@ -1,0 +1,226 @@
+//! Flange contact (issue 11): the located fold of `params/flange_worn.yaml` checked two
+//! independent ways, the critical speeds, the stable orbit against a long simulation,
+//! bistability by simulation, the graded mesh against uniform steps, and the supercritical
+//! `params/flange_conical.yaml`. Reference numbers: docs/decisions/flange-mesh.md.
+
+use hopf_wheelset::config::{BranchSettings, Config};
+use hopf_wheelset::flange::{Flange, FlangeParams};
+use hopf_wheelset::flange_branch::{envelope, FlangeBranch, Problem, SpecialKind};
+use hopf_wheelset::hopf::{self, HopfPoint};
+use hopf_wheelset::mesh::MeshSpec;
+use hopf_wheelset::model::{State, WheelsetParams};
+use hopf_wheelset::params_file::{self, ParamValue};
+
+/// The wheelset and the flange of a parameter file (the flange keys read here, the rest
+/// through the ordinary loader).
+fn load(file: &str) -> (WheelsetParams, FlangeParams) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    let vals = params_file::load_file(&path, "/", "hopf_wheelset").unwrap();
+    let mut cfg = Config::default();
+    let mut fl = FlangeParams::default();
+    for (n, v) in &vals {
+        let x = match v {
+            ParamValue::Double(x) => *x,
+            ParamValue::Integer(i) => *i as f64,
+            other => panic!("{n}: {other:?}"),
+        };
+        match n.as_str() {
+            "flange_stiffness" => fl.stiffness = x,
+            "flange_clearance" => fl.clearance = x,
+            "flange_smoothing" => fl.smoothing = x,
+            _ => params_file::apply(&mut cfg, n, v).unwrap(),
+        }
+    }
+    cfg.validate().unwrap();
+    fl.validate().unwrap();
+    (cfg.wheelset, fl)
+}
+
+fn settings(max_speed_ratio: f64) -> BranchSettings {
+    BranchSettings {
+        max_speed_ratio,
+        ..BranchSettings::default()
+    }
+}
+
+fn branch(p: &WheelsetParams, h: &HopfPoint, fl: Flange, base: usize, ratio: f64) -> FlangeBranch {
+    Problem::new(p, h, fl, base)
+        .branch(&settings(ratio))
+        .unwrap()
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+#[test]
+fn worn_profile_fold_located_and_checked_two_ways() {
+    let (p, f) = load("params/flange_worn.yaml");
+    assert_eq!(p.p3, 2.0e6);
+    let h = hopf::analyse(&p).unwrap();
+    // the flange does not touch the Hopf point: subcritical (p3 far above the bound (76))
+    assert!(!h.supercritical && h.first_lyapunov > 0.0);
+    let fl = f.law(&p);
+    let b = branch(&p, &h, fl, 100, 1.5);
+    let folds: Vec<_> = b
+        .special_points
+        .iter()
+        .filter(|s| s.kind == SpecialKind::Fold)
+        .collect();
+    assert_eq!(folds.len(), 1, "{:?}", b.special_points);
+    let fold = folds[0];
+    let v = fold.orbit.speed;
+    // reference (default: 100 steps per period away from the flange, graded mesh in contact)
+    assert!(rel(v, 2.775427204707) < 1e-10, "fold at {v:.12} m/s");
+    assert!(rel(fold.orbit.period, 5.5644982853) < 1e-9);
+    assert!(rel(fold.orbit.lateral_amplitude, 1.2815288174e-2) < 1e-9);
+    // at the fold: just inside the smoothing band (penetration 0.014 mm of 0.5 mm)
+    let pen = fold.orbit.flange_penetration_m;
+    assert!(pen > 0.0 && pen < 0.1 * f.smoothing, "penetration {pen} m");
+    // the test function (Γ component of the tangent) vanishes, two multipliers at +1 (the
+    // trivial one and the one passing through +1: a Jordan block, so a pair 1 ± O(√δ))
+    assert!(fold.test_function.abs() < 1e-10, "{}", fold.test_function);
+    let near1 = fold
+        .orbit
+        .multipliers
+        .iter()
+        .filter(|m| (*m - 1.0).norm() < 1e-3)
+        .count();
+    assert_eq!(near1, 2, "{:?}", fold.orbit.multipliers);
+    // 1. the extremum of the speed along the same sections (golden-section search, no tangent)
+    //    lands on the same fold: the location is exact for the discrete problem (measured 1e-12)
+    let bis = fold.bisection_speed.unwrap();
+    assert!(rel(bis, v) < 1e-9, "bisection {bis:.12} vs {v:.12}");
+    // 2. a finer discretisation (four times the steps everywhere) moves the fold by the
+    //    default's discretisation error: measured 6.0e-7 relative (order 5: 1.7e-9 at 400)
+    let fine = branch(&p, &h, fl, 400, 1.5);
+    let vf = fine
+        .special_points
+        .iter()
+        .find(|s| s.kind == SpecialKind::Fold)
+        .unwrap()
+        .orbit
+        .speed;
+    assert!(rel(v, vf) < 1e-6, "fold {v:.12} vs fine {vf:.12}");
+    assert!(rel(vf, 2.775425529296) < 1e-10, "fine fold {vf:.12}");
+    // below the fold the branch is unstable (from the subcritical Hopf point), above stable
+    assert!(!b.points[fold.index - 1].stable && fold.stable_after);
+    // critical speeds: the fold sets the nonlinear one; bistable between it and V0
+    let c = b.critical_speeds();
+    assert_eq!(c.nonlinear_from, "fold");
+    assert_eq!(c.nonlinear, Some(v));
+    assert_eq!(c.linear, h.critical_speed);
+    assert_eq!(c.bistable_range, Some([v, h.critical_speed]));
+    assert!(rel(h.critical_speed, 3.1784559897) < 1e-9);
+    // every orbit inside the clearance is unstable, every orbit in contact stable
+    for q in &b.points {
+        assert_eq!(q.stable, q.lateral_amplitude > fl.d, "V = {}", q.speed);
+    }
+}
+
+#[test]
+fn stable_flange_orbit_is_where_a_long_simulation_settles_and_bistability() {
+    let (p, f) = load("params/flange_worn.yaml");
+    let h = hopf::analyse(&p).unwrap();
+    let fl = f.law(&p);
+    let prob = Problem::new(&p, &h, fl, 100);
+    let b = prob.branch(&settings(1.5)).unwrap();
+    // 2.9 m/s lies between the critical speeds 2.775 and 3.178 m/s
+    let speed = 2.9;
+    let orbits = prob.orbits_at_speed(&b, speed).unwrap();
+    assert_eq!(orbits.len(), 2, "one unstable, one stable orbit");
+    let unstable = orbits.iter().find(|o| !o.stable).unwrap();
+    let stable = orbits.iter().find(|o| o.stable).unwrap();
+    assert!(unstable.lateral_amplitude < fl.d && stable.lateral_amplitude > fl.d);
+    let gamma = p.gamma_from_speed(speed);
+    // large disturbance: 1.1 times the unstable orbit (still inside the clearance) grows into
+    // flange hunting; the envelope settles within 20 000 s (the unstable orbit's multiplier is
+    // 1.00027 per 5.4 s period: growth rate 5e-5 1/s) and stays on the stable orbit: over the
+    // last 2000 s its maximum equals the orbit's amplitude to 1e-6 (measured 2e-9; steps of
+    // 0.05 s, maxima taken at the steps)
+    let x0 = State::new(1.1 * unstable.lateral_amplitude, 0.0, 0.0, 0.0);
+    let (env, _) = envelope(&p, fl, gamma, &x0, 30_000.0, 0.05, 20.0).unwrap();
+    let last = env[env.len() - 100..].iter().cloned().fold(0.0, f64::max);
+    assert!(
+        rel(last, stable.lateral_amplitude) < 1e-6,
+        "simulation {last:.9e} vs orbit {:.9e}",
+        stable.lateral_amplitude
+    );
+    assert!(env[0] < fl.d, "it started inside the clearance");
+    // small disturbance: a tenth of the unstable orbit decays, at the rate of the equilibrium's
+    // critical eigenvalue (2.56e-5 1/s at 2.9 m/s: a factor e in 39 000 s)
+    let x0 = State::new(0.1 * unstable.lateral_amplitude, 0.0, 0.0, 0.0);
+    let (env, _) = envelope(&p, fl, gamma, &x0, 40_000.0, 0.1, 20.0).unwrap();
+    let re = p
+        .linear_matrix(gamma)
+        .complex_eigenvalues()
+        .iter()
+        .map(|l| l.re)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(re < 0.0);
+    // rate from the envelope between 10 000 s and 40 000 s (windows of 20 s hold several
+    // maxima of the 5.4 s oscillation)
+    let (a, z) = (env[499], env[env.len() - 1]);
+    let rate = (z / a).ln() / (40_000.0 - 10_000.0);
+    assert!(z < a && env.iter().all(|e| *e < fl.d));
+    assert!(
+        (rate / re - 1.0).abs() < 0.02,
+        "decay rate {rate:e} vs eigenvalue {re:e}"
+    );
+}
+
+#[test]
+fn conical_wheel_with_flange_is_supercritical_and_saturates_at_the_flange() {
+    let (p, f) = load("params/flange_conical.yaml");
+    let h = hopf::analyse(&p).unwrap();
+    assert!(h.supercritical);
+    let fl = f.law(&p);
+    let b = branch(&p, &h, fl, 100, 3.0);
+    assert!(b.special_points.is_empty(), "{:?}", b.special_points);
+    assert!(b.points.iter().all(|q| q.stable));
+    let c = b.critical_speeds();
+    assert_eq!(c.nonlinear, Some(h.critical_speed));
+    assert_eq!(c.nonlinear_from, "hopf");
+    assert!(c.bistable_range.is_none());
+    // at 3 V0 the amplitude is held by the flange: between the clearance and clearance +
+    // smoothing (without a flange max|z| = 1.79 there, y = 1.27 m)
+    let end = b.points.last().unwrap();
+    assert!(rel(end.speed, 3.0 * h.critical_speed) < 0.02);
+    assert!(end.lateral_amplitude_m > f.clearance);
+    assert!(end.lateral_amplitude_m < f.clearance + f.smoothing);
+    assert!(
+        rel(
+            end.lateral_amplitude_m,
+            end.lateral_amplitude * p.semi_gauge
+        ) < 1e-15
+    );
+}
+
+#[test]
+fn graded_mesh_resolves_a_stiff_sharp_flange_that_uniform_steps_do_not() {
+    // 100 times the stiffness and a 0.1 mm smoothing: contact much shorter and sharper
+    let (p, mut f) = load("params/flange_worn.yaml");
+    f.stiffness = 1.46e9;
+    f.smoothing = 0.0001;
+    let h = hopf::analyse(&p).unwrap();
+    let fl = f.law(&p);
+    let at = |spec: Option<MeshSpec>, base: usize| {
+        let mut prob = Problem::new(&p, &h, fl, base);
+        if let Some(s) = spec {
+            prob.spec = s;
+        }
+        let b = prob.branch(&settings(1.2)).unwrap();
+        let o = prob.orbits_at_speed(&b, 3.0).unwrap();
+        o.into_iter().find(|o| o.stable).unwrap()
+    };
+    let reference = at(None, 800);
+    let graded = at(None, 100);
+    let uniform = at(Some(MeshSpec::uniform(100)), 100);
+    let m = |o: &hopf_wheelset::flange_branch::FlangePoint| o.floquet_multiplier.re;
+    // measured: graded (137 steps) 1.3e-6 off in the multiplier, 2e-9 in max|z|; uniform 100
+    // steps 3.4e-3 and 3e-6
+    assert!((m(&graded) - m(&reference)).abs() < 1e-5);
+    assert!(rel(graded.lateral_amplitude, reference.lateral_amplitude) < 1e-8);
+    assert!((m(&uniform) - m(&reference)).abs() > 1e-3);
+    assert!(graded.steps < 150, "{} steps", graded.steps);
+}
