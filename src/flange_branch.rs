@@ -142,26 +142,33 @@ pub struct FlangePoint {
 }
 
 impl FlangePoint {
-    /// The test functions `[Γ tangent, Π(μ−1), Π(μ+1), Π(μiμj−1)]` (last: NaN without a
-    /// complex pair).
+    /// The test functions of this point, see [`test_functions`].
     fn tests(&self) -> [f64; 4] {
-        let m = &self.multipliers[1..];
-        let plus: C64 = m.iter().map(|x| x - 1.0).product();
-        let minus: C64 = m.iter().map(|x| x + 1.0).product();
-        let complex = m.iter().any(|x| x.im.abs() > 1e-9 * x.norm().max(1e-300));
-        let torus = if complex {
-            let mut p = C64::new(1.0, 0.0);
-            for i in 0..3 {
-                for j in i + 1..3 {
-                    p *= m[i] * m[j] - 1.0;
-                }
-            }
-            p.re
-        } else {
-            f64::NAN
-        };
-        [self.tangent_gamma, plus.re, minus.re, torus]
+        test_functions(&self.multipliers, self.tangent_gamma)
     }
+}
+
+/// The test functions `[Γ tangent, Π(μ−1), Π(μ+1), Π(μiμj−1)]` over the three non-trivial
+/// multipliers `multipliers[1..]` (the last is NaN without a complex pair): a sign change of
+/// the first marks a fold, of the second a multiplier through +1, of the third one through
+/// −1 (period doubling), of the fourth a complex pair through the unit circle (torus).
+pub fn test_functions(multipliers: &[C64; 4], tangent_gamma: f64) -> [f64; 4] {
+    let m = &multipliers[1..];
+    let plus: C64 = m.iter().map(|x| x - 1.0).product();
+    let minus: C64 = m.iter().map(|x| x + 1.0).product();
+    let complex = m.iter().any(|x| x.im.abs() > 1e-9 * x.norm().max(1e-300));
+    let torus = if complex {
+        let mut p = C64::new(1.0, 0.0);
+        for i in 0..3 {
+            for j in i + 1..3 {
+                p *= m[i] * m[j] - 1.0;
+            }
+        }
+        p.re
+    } else {
+        f64::NAN
+    };
+    [tangent_gamma, plus.re, minus.re, torus]
 }
 
 /// Kind of a located special point.
@@ -722,8 +729,10 @@ impl<'a> Problem<'a> {
     }
 
     /// Every orbit of `branch` at forward speed `speed` (m/s): on each segment of the branch
-    /// whose speeds bracket it, the section (normal to the segment's chord) whose orbit has
-    /// `Γ = f k/(m V)` to 1e-13, by the Illinois method.
+    /// whose speeds bracket it (the first from the Hopf point, on sections of fixed amplitude
+    /// `ε = pᵀs`; the others on hyperplanes normal to the segment's chord), the section whose
+    /// orbit has `Γ = f k/(m V)` to 1e-13, by the Illinois method; then re-solved at exactly
+    /// that Γ on its own mesh (where that is well conditioned, away from onset).
     pub fn orbits_at_speed(
         &self,
         branch: &FlangeBranch,
@@ -732,6 +741,42 @@ impl<'a> Problem<'a> {
         let target = self.params.gamma_from_speed(speed) / self.hopf.gamma0;
         let mut stats = Stats::default();
         let mut out: Vec<FlangePoint> = Vec::new();
+        let found = |p: FlangePoint, out: &mut Vec<FlangePoint>, stats: &mut Stats| {
+            // the answer on its own mesh, at exactly the requested Γ (near onset that problem
+            // is ill-conditioned: the section's answer, Γ to 1e-12, is kept then)
+            let p = self.at_gamma(&p, target, stats).unwrap_or(p);
+            if !out.iter().any(|q| {
+                (q.lateral_amplitude - p.lateral_amplitude).abs() <= 1e-9 * p.lateral_amplitude
+            }) {
+                out.push(p);
+            }
+        };
+        if let Some(a) = branch.points.first() {
+            if (a.u[5] - target) * (1.0 - target) < 0.0 {
+                let mut c = V6::zeros();
+                c.fixed_rows_mut::<4>(0)
+                    .copy_from(&(self.hopf.p * self.scale));
+                let eps_a = c.dot(&a.u);
+                let mesh = a.mesh.clone();
+                let solve = |x: f64, stats: &mut Stats| {
+                    let mut g = a.u * x.sqrt();
+                    g[4] = 1.0 + (a.u[4] - 1.0) * x;
+                    g[5] = 1.0 + (a.u[5] - 1.0) * x;
+                    let orient = a.tangent;
+                    self.section(&c, eps_a * x.sqrt(), &g, &orient, &mesh, stats)
+                };
+                // Γ − Γ0 grows like ε² = x·ε_a²: x from the linear law, then Illinois
+                if let Some(p) = illinois(
+                    |x, st| solve(x, st),
+                    (0.0, 1.0 - target),
+                    a,
+                    target,
+                    &mut stats,
+                )? {
+                    found(p, &mut out, &mut stats);
+                }
+            }
+        }
         for w in branch.points.windows(2) {
             let (a, b) = (&w[0], &w[1]);
             if (a.u[5] - target) * (b.u[5] - target) > 0.0 {
@@ -740,45 +785,19 @@ impl<'a> Problem<'a> {
             let chord = b.u - a.u;
             let c = chord / chord.norm();
             let mesh = b.mesh.clone();
-            let mut solve = |x: f64, guess: &V6| {
-                self.section(&c, c.dot(&(a.u + chord * x)), guess, &c, &mesh, &mut stats)
+            let solve = |x: f64, stats: &mut Stats| {
+                let g = a.u + chord * x;
+                self.section(&c, c.dot(&g), &g, &c, &mesh, stats)
             };
-            let pa = solve(0.0, &a.u)?;
-            let pb = solve(1.0, &b.u)?;
-            let (mut lo, mut hi) = ((0.0f64, pa.u[5] - target, pa), (1.0, pb.u[5] - target, pb));
-            let mut best = if lo.1.abs() < hi.1.abs() {
-                lo.2.clone()
-            } else {
-                hi.2.clone()
-            };
-            for _ in 0..80 {
-                if (best.u[5] - target).abs() <= 1e-13 * target || lo.1 * hi.1 > 0.0 {
-                    break;
-                }
-                let x = (lo.0 * hi.1 - hi.0 * lo.1) / (hi.1 - lo.1);
-                let guess = lo.2.u + (hi.2.u - lo.2.u) * ((x - lo.0) / (hi.0 - lo.0));
-                let p = solve(x, &guess)?;
-                let f = p.u[5] - target;
-                if f.abs() < (best.u[5] - target).abs() {
-                    best = p.clone();
-                }
-                if f * hi.1 < 0.0 {
-                    lo = (hi.0, hi.1, hi.2.clone());
-                } else {
-                    lo.1 *= 0.5;
-                }
-                hi = (x, f, p);
-            }
-            if (best.u[5] - target).abs() > 1e-12 * target {
+            let pa = solve(0.0, &mut stats)?;
+            let fa = pa.u[5] - target;
+            if fa == 0.0 {
+                found(pa, &mut out, &mut stats);
                 continue;
             }
-            // the answer on its own mesh, at exactly the requested Γ
-            let best = self.at_gamma(&best, target, &mut stats)?;
-            if !out.iter().any(|q| {
-                (q.lateral_amplitude - best.lateral_amplitude).abs()
-                    <= 1e-9 * best.lateral_amplitude
-            }) {
-                out.push(best);
+            let pb = solve(1.0, &mut stats)?;
+            if let Some(p) = illinois(|x, st| solve(x, st), (0.0, fa), &pb, target, &mut stats)? {
+                found(p, &mut out, &mut stats);
             }
         }
         Ok(out)
@@ -817,6 +836,45 @@ impl<'a> Problem<'a> {
         let mesh = point.mesh.refined(factor);
         self.section(&c, point.u[5], &point.u, &point.tangent, &mesh, &mut stats)
     }
+}
+
+/// The Illinois method on `Γ(x)/Γ0 − target` for sections `x ∈ [0, 1]`: `lo = (0, f(0))` (the
+/// orbit at 0 is not needed), `hi_point` the orbit at `x = 1`. `None` if the ends do not
+/// bracket the target or Γ was not reached to 1e-12.
+fn illinois(
+    mut solve: impl FnMut(f64, &mut Stats) -> Result<FlangePoint, FlangeBranchError>,
+    lo: (f64, f64),
+    hi_point: &FlangePoint,
+    target: f64,
+    stats: &mut Stats,
+) -> Result<Option<FlangePoint>, FlangeBranchError> {
+    let mut lo = lo;
+    let mut hi = (1.0f64, hi_point.u[5] - target);
+    if lo.1 * hi.1 > 0.0 {
+        return Ok(None);
+    }
+    let mut best = hi_point.clone();
+    if hi.1 == 0.0 {
+        return Ok(Some(best));
+    }
+    for _ in 0..80 {
+        let x = (lo.0 * hi.1 - hi.0 * lo.1) / (hi.1 - lo.1);
+        let p = solve(x, stats)?;
+        let f = p.u[5] - target;
+        if f.abs() < (best.u[5] - target).abs() {
+            best = p;
+        }
+        if f.abs() <= 1e-13 * target || (hi.0 - lo.0).abs() <= 1e-15 {
+            break;
+        }
+        if f * hi.1 < 0.0 {
+            lo = hi;
+        } else {
+            lo.1 *= 0.5;
+        }
+        hi = (x, f);
+    }
+    Ok(((best.u[5] - target).abs() <= 1e-12 * target).then_some(best))
 }
 
 impl FlangeBranch {
@@ -890,4 +948,47 @@ pub fn envelope(
         out.push(m);
     }
     Ok((out, x))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ms(a: C64, b: C64, c: C64) -> [C64; 4] {
+        [C64::new(1.0, 0.0), a, b, c]
+    }
+
+    #[test]
+    fn test_functions_change_sign_at_each_kind_of_crossing() {
+        let r = |x: f64| C64::new(x, 0.0);
+        let changes = |a: [f64; 4], b: [f64; 4], k: usize| a[k].signum() != b[k].signum();
+        // a real multiplier through +1 (fold or branch point)
+        let (a, b) = (
+            test_functions(&ms(r(0.99), r(1e-16), r(0.0)), 0.1),
+            test_functions(&ms(r(1.01), r(1e-16), r(0.0)), 0.1),
+        );
+        assert!(changes(a, b, 1) && !changes(a, b, 2) && a[3].is_nan());
+        // through -1: period doubling only
+        let (a, b) = (
+            test_functions(&ms(r(-0.98), r(0.3), r(0.0)), 0.1),
+            test_functions(&ms(r(-1.02), r(0.3), r(0.0)), 0.1),
+        );
+        assert!(changes(a, b, 2) && !changes(a, b, 1));
+        // a complex pair through the unit circle: torus only
+        let pair = |rad: f64| {
+            let z = C64::from_polar(rad, 1.1);
+            ms(z, z.conj(), r(1e-12))
+        };
+        let (a, b) = (
+            test_functions(&pair(0.97), 0.1),
+            test_functions(&pair(1.03), 0.1),
+        );
+        assert!(changes(a, b, 3) && !changes(a, b, 1) && !changes(a, b, 2));
+        // the tangent's Γ component is the fold's
+        let (a, b) = (
+            test_functions(&pair(0.97), 0.1),
+            test_functions(&pair(0.97), -0.1),
+        );
+        assert!(changes(a, b, 0) && !changes(a, b, 3));
+    }
 }

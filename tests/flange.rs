@@ -132,6 +132,18 @@ fn stable_flange_orbit_is_where_a_long_simulation_settles_and_bistability() {
     let unstable = orbits.iter().find(|o| !o.stable).unwrap();
     let stable = orbits.iter().find(|o| o.stable).unwrap();
     assert!(unstable.lateral_amplitude < fl.d && stable.lateral_amplitude > fl.d);
+    // just below V0, inside the first segment (from the Hopf point): the small unstable orbit
+    // follows the first Lyapunov coefficient's law, beside the stable flange orbit
+    let near = prob.orbits_at_speed(&b, 3.175).unwrap();
+    assert_eq!(near.len(), 2, "{near:?}");
+    let small = near.iter().find(|o| !o.stable).unwrap();
+    let law = h.predicted_lateral_amplitude(3.175).unwrap();
+    assert!(
+        rel(small.lateral_amplitude, law) < 0.05,
+        "{} vs l1 law {law}",
+        small.lateral_amplitude
+    );
+    assert!(near.iter().any(|o| o.stable && o.lateral_amplitude > fl.d));
     let gamma = p.gamma_from_speed(speed);
     // large disturbance: 1.1 times the unstable orbit (still inside the clearance) grows into
     // flange hunting; the envelope settles within 20 000 s (the unstable orbit's multiplier is
