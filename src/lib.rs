@@ -31,6 +31,7 @@ pub mod continuation;
 pub mod figures;
 pub mod flange;
 pub mod flange_branch;
+pub mod flange_plot;
 pub mod hopf;
 pub mod mesh;
 pub mod model;

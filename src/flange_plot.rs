@@ -1,0 +1,370 @@
+//! Figures of issue 11 (PNG, 1000×700, DejaVu Sans embedded): the bifurcation diagram of a
+//! flanged branch (max|y| in mm against speed, stable solid, unstable dashed, folds and the
+//! Hopf point marked, both critical speeds labelled, the clearance drawn) and the bistability
+//! time series. I/O only; the data come from [`crate::flange_branch`].
+
+use crate::flange::FlangeParams;
+use crate::flange_branch::{FlangeBranch, SpecialKind};
+use plotters::prelude::*;
+use std::path::Path;
+
+const BLUE: RGBColor = RGBColor(0, 92, 175);
+const RED: RGBColor = RGBColor(214, 39, 40);
+const GREY: RGBColor = RGBColor(110, 110, 110);
+const GREEN: RGBColor = RGBColor(44, 160, 44);
+
+fn font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+    });
+}
+
+/// `(speed m/s, max|y| mm, stable)` along the branch from the Hopf point, located special
+/// points inserted in their places.
+pub fn diagram_points(branch: &FlangeBranch, semi_gauge: f64) -> Vec<(f64, f64, bool)> {
+    let h = &branch.hopf;
+    let mut out = vec![(h.critical_speed, 0.0, h.supercritical)];
+    for (i, p) in branch.points.iter().enumerate() {
+        for sp in branch.special_points.iter().filter(|s| s.index == i) {
+            // the special point itself belongs to both sides: drawn with the earlier one
+            let before = out.last().map_or(sp.stable_after, |l| l.2);
+            out.push((
+                sp.orbit.speed,
+                sp.orbit.lateral_amplitude * semi_gauge * 1e3,
+                before,
+            ));
+            out.push((
+                sp.orbit.speed,
+                sp.orbit.lateral_amplitude * semi_gauge * 1e3,
+                sp.stable_after,
+            ));
+        }
+        out.push((p.speed, p.lateral_amplitude * semi_gauge * 1e3, p.stable));
+    }
+    out
+}
+
+/// Draws the bifurcation diagram of `branch` into `path` (PNG).
+pub fn bifurcation_diagram(
+    branch: &FlangeBranch,
+    flange: &FlangeParams,
+    semi_gauge: f64,
+    title: &str,
+    path: &Path,
+) -> Result<(), String> {
+    font();
+    let e = |x: DrawingAreaErrorKind<_>| format!("drawing {}: {x:?}", path.display());
+    let pts = diagram_points(branch, semi_gauge);
+    let v0 = branch.hopf.critical_speed;
+    let crit = branch.critical_speeds();
+    // up to 2 V0: beyond it the flange orbit only creeps up (the branch goes on to 3 V0)
+    let xmax = pts.iter().map(|p| p.0).fold(v0, f64::max).min(2.0 * v0) * 1.02;
+    let pts: Vec<(f64, f64, bool)> = pts.into_iter().filter(|p| p.0 <= xmax).collect();
+    let xmin = pts.iter().map(|p| p.0).fold(v0, f64::min) * 0.9;
+    let ymax = pts
+        .iter()
+        .map(|p| p.1)
+        .fold(flange.clearance * 1e3, f64::max)
+        * 1.2;
+    let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
+    root.fill(&WHITE).map_err(e)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d(xmin..xmax, -0.04 * ymax..ymax)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("forward speed V (m/s)")
+        .y_desc("lateral amplitude max|y| (mm)")
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()
+        .map_err(e)?;
+    // the straight run: stable below V0, unstable above
+    chart
+        .draw_series(LineSeries::new(
+            [(xmin, 0.0), (v0, 0.0)],
+            BLUE.stroke_width(2),
+        ))
+        .map_err(e)?
+        .label("stable")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLUE.stroke_width(2)));
+    chart
+        .draw_series(DashedLineSeries::new(
+            [(v0, 0.0), (xmax, 0.0)],
+            8,
+            6,
+            RED.stroke_width(2),
+        ))
+        .map_err(e)?
+        .label("unstable")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], RED.stroke_width(2)));
+    // the periodic branch, cut where its stability changes
+    let mut start = 0;
+    for k in 1..=pts.len() {
+        if k == pts.len() || pts[k].2 != pts[start].2 {
+            let seg: Vec<(f64, f64)> = pts[start..k.min(pts.len())]
+                .iter()
+                .map(|p| (p.0, p.1))
+                .collect();
+            let seg = if k < pts.len() {
+                let mut s = seg;
+                s.push((pts[k].0, pts[k].1));
+                s
+            } else {
+                seg
+            };
+            if pts[start].2 {
+                chart
+                    .draw_series(LineSeries::new(seg, BLUE.stroke_width(2)))
+                    .map_err(e)?;
+            } else {
+                chart
+                    .draw_series(DashedLineSeries::new(seg, 8, 6, RED.stroke_width(2)))
+                    .map_err(e)?;
+            }
+            start = k;
+        }
+    }
+    // the clearance
+    let c = flange.clearance * 1e3;
+    chart
+        .draw_series(DashedLineSeries::new(
+            [(xmin, c), (xmax, c)],
+            3,
+            4,
+            GREY.stroke_width(1),
+        ))
+        .map_err(e)?;
+    chart
+        .draw_series([Text::new(
+            format!("flange clearance {:.1} mm", c),
+            (xmin + 0.6 * (xmax - xmin), c - 0.05 * ymax),
+            ("sans-serif", 15).into_font().color(&GREY),
+        )])
+        .map_err(e)?;
+    // Hopf point and special points
+    chart
+        .draw_series([Rectangle::new(
+            [
+                (v0 - 0.006 * (xmax - xmin), -0.012 * ymax),
+                (v0 + 0.006 * (xmax - xmin), 0.012 * ymax),
+            ],
+            BLACK.filled(),
+        )])
+        .map_err(e)?
+        .label("Hopf point")
+        .legend(|(x, y)| Rectangle::new([(x + 6, y - 5), (x + 16, y + 5)], BLACK.filled()));
+    let mut any_fold = false;
+    for sp in &branch.special_points {
+        let (x, y) = (
+            sp.orbit.speed,
+            sp.orbit.lateral_amplitude * semi_gauge * 1e3,
+        );
+        let col = if sp.kind == SpecialKind::Fold {
+            GREEN
+        } else {
+            RED
+        };
+        let series = chart
+            .draw_series([TriangleMarker::new((x, y), 9, col.filled())])
+            .map_err(e)?;
+        if sp.kind == SpecialKind::Fold && !any_fold {
+            any_fold = true;
+            series
+                .label("fold (located)")
+                .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, col.filled()));
+        }
+    }
+    // both critical speeds
+    let mut label = |v: f64, text: String, dy: f64| -> Result<(), String> {
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(v, 0.0), (v, ymax)],
+                2,
+                4,
+                BLACK.stroke_width(1),
+            ))
+            .map_err(e)?;
+        chart
+            .draw_series([Text::new(
+                text,
+                (v + 0.005 * (xmax - xmin), ymax * dy),
+                ("sans-serif", 15).into_font(),
+            )])
+            .map_err(e)?;
+        Ok(())
+    };
+    label(v0, format!("linear critical speed V0 = {v0:.3} m/s"), 0.55)?;
+    if let Some(nl) = crit.nonlinear.filter(|nl| *nl < v0) {
+        label(nl, format!("nonlinear {nl:.3} m/s"), 0.47)?;
+    }
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Draws envelopes (`max|y|` in mm per window against time in s) of simulations from several
+/// disturbances, with reference levels (orbit amplitudes, clearance) as dashed lines.
+pub fn envelopes(
+    series: &[(String, Vec<(f64, f64)>)],
+    levels: &[(String, f64)],
+    title: &str,
+    path: &Path,
+) -> Result<(), String> {
+    font();
+    let e = |x: DrawingAreaErrorKind<_>| format!("drawing {}: {x:?}", path.display());
+    let xmax = series
+        .iter()
+        .flat_map(|s| s.1.iter().map(|p| p.0))
+        .fold(1.0, f64::max);
+    let ymax = series
+        .iter()
+        .flat_map(|s| s.1.iter().map(|p| p.1))
+        .chain(levels.iter().map(|l| l.1))
+        .fold(0.0, f64::max)
+        * 1.15;
+    let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
+    root.fill(&WHITE).map_err(e)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..xmax, 0.0..ymax)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("time t (s)")
+        .y_desc("envelope max|y| (mm)")
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()
+        .map_err(e)?;
+    for (i, (name, pts)) in series.iter().enumerate() {
+        let col = [BLUE, RED, GREEN][i % 3];
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), col.stroke_width(2)))
+            .map_err(e)?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(2)));
+    }
+    for (name, y) in levels {
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(0.0, *y), (xmax, *y)],
+                4,
+                4,
+                GREY.stroke_width(1),
+            ))
+            .map_err(e)?;
+        chart
+            .draw_series([Text::new(
+                name.clone(),
+                (0.55 * xmax, y + 0.015 * ymax),
+                ("sans-serif", 14).into_font().color(&GREY),
+            )])
+            .map_err(e)?;
+    }
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::MiddleRight)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// The issue-11 figures for the parameter files' wheelsets, written into `out`:
+/// `flange_bifurcation_{conical,worn}.png` and `flange_bistability_worn.png` (simulations of
+/// 60 000 s at 2.9 m/s). `cases` are `(name, wheelset, flange)`; the bistability figure is drawn
+/// for the first case with a bistable range, at the middle of it.
+pub fn write_figures(
+    cases: &[(&str, crate::model::WheelsetParams, FlangeParams)],
+    settings: &crate::config::BranchSettings,
+    out: &Path,
+) -> Result<Vec<std::path::PathBuf>, String> {
+    use crate::flange_branch::{envelope, Problem};
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let mut written = Vec::new();
+    let mut bistable_done = false;
+    for (name, p, f) in cases {
+        let h = crate::hopf::analyse(p).map_err(|e| e.to_string())?;
+        let fl = f.law(p);
+        let prob = Problem::new(p, &h, fl, settings.continuation_steps_per_period);
+        let b = prob.branch(settings).map_err(|e| e.to_string())?;
+        let path = out.join(format!("flange_bifurcation_{name}.png"));
+        let crit = b.critical_speeds();
+        let title = format!(
+            "{name}: p3 = {:.3e} 1/s^2, flange {:.3e} N/m",
+            p.p3, f.stiffness
+        );
+        bifurcation_diagram(&b, f, p.semi_gauge, &title, &path)?;
+        written.push(path);
+        let Some([lo, hi]) = crit.bistable_range else {
+            continue;
+        };
+        if bistable_done {
+            continue;
+        }
+        bistable_done = true;
+        let speed = ((lo + hi) / 2.0 * 10.0).round() / 10.0;
+        let orbits = prob.orbits_at_speed(&b, speed).map_err(|e| e.to_string())?;
+        let (Some(un), Some(st)) = (
+            orbits.iter().find(|o| !o.stable),
+            orbits.iter().find(|o| o.stable),
+        ) else {
+            continue;
+        };
+        let gamma = p.gamma_from_speed(speed);
+        let mm = p.semi_gauge * 1e3;
+        let mut series = Vec::new();
+        for (label, k) in [("small disturbance", 0.5), ("large disturbance", 1.1)] {
+            let z0 = k * un.lateral_amplitude;
+            let x0 = crate::model::State::new(z0, 0.0, 0.0, 0.0);
+            let (env, _) =
+                envelope(p, fl, gamma, &x0, 60_000.0, 0.05, 100.0).map_err(|e| e.to_string())?;
+            let pts: Vec<(f64, f64)> = std::iter::once((0.0, z0 * mm))
+                .chain(
+                    env.iter()
+                        .enumerate()
+                        .map(|(i, m)| ((i + 1) as f64 * 100.0, m * mm)),
+                )
+                .collect();
+            series.push((format!("{label}: y(0) = {:.2} mm", z0 * mm), pts));
+        }
+        let levels = [
+            (
+                format!("unstable orbit {:.2} mm", un.lateral_amplitude * mm),
+                un.lateral_amplitude * mm,
+            ),
+            (
+                format!("stable flange orbit {:.3} mm", st.lateral_amplitude * mm),
+                st.lateral_amplitude * mm,
+            ),
+        ];
+        let path = out.join(format!("flange_bistability_{name}.png"));
+        let title = format!("{name}: bistable at {speed} m/s (between {lo:.3} and {hi:.3} m/s)");
+        envelopes(&series, &levels, &title, &path)?;
+        written.push(path);
+    }
+    Ok(written)
+}
