@@ -22,6 +22,7 @@
 #![allow(clippy::needless_range_loop)]
 #![warn(missing_docs)]
 
+#[cfg(feature = "cli")]
 pub mod cli;
 pub mod config;
 pub mod continuation;
@@ -32,6 +33,7 @@ pub mod ode;
 pub mod orbit;
 pub mod parallel;
 pub mod params_file;
+#[cfg(feature = "plot")]
 pub mod plot;
 #[cfg(feature = "ros")]
 pub mod ros;
