@@ -12,6 +12,10 @@
 //! θ̈ + Γ Σ θ̇ + A Σ ρ θ − ρ Σ Γ ż = p(z),         p(z) = −p1 z − p3 z³
 //! ```
 
+pub mod force;
+pub mod laws;
+
+pub use force::{ForceLaw, FromParams, VectorField, WheelsetLaws};
 use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -225,7 +229,7 @@ impl WheelsetParams {
         }
         // Hopf condition (ii), eq. (14)/(59): alpha' != 0. With beta, Gamma0 > 0 the numerator of
         // (59) is strictly negative, so this only fails through overflow or underflow.
-        let ap = crate::hopf::alpha_prime_closed_form(self);
+        let ap = self.alpha_prime_closed_form();
         if !(ap.is_finite() && ap != 0.0) {
             return Err(ParamError::new(
                 "a",
@@ -237,52 +241,40 @@ impl WheelsetParams {
     }
 
     /// Right-hand side `g(x, Γ)` of eq. (49) as a first-order system in physical time (s⁻¹ per
-    /// component unit). Eq. (50) is `x' = (T/2π)·g(x, Γ0 + μ)`.
+    /// component unit): the sum of the model's force laws ([`VectorField`]). Eq. (50) is
+    /// `x' = (T/2π)·g(x, Γ0 + μ)`.
     #[inline]
     pub fn rhs(&self, x: &State, gamma: f64) -> State {
-        let z3 = x[0] * x[0] * x[0];
-        Vector4::new(
-            x[1],
-            -self.h1 * x[0] - self.h3 * z3 - gamma * x[1] + self.a * x[2] - self.rho * gamma * x[3],
-            x[3],
-            -self.p1 * x[0] - self.p3 * z3 + self.sigma * self.rho * gamma * x[1]
-                - self.a * self.sigma * self.rho * x[2]
-                - gamma * self.sigma * x[3],
-        )
+        VectorField::new(self).rhs(x, gamma)
     }
 
     /// Jacobian `∂g/∂x` at `x` for reciprocal speed `Γ` (s⁻¹).
     #[inline]
     pub fn jacobian(&self, x: &State, gamma: f64) -> Mat4 {
-        let z2 = x[0] * x[0];
-        let mut j = self.linear_matrix(gamma);
-        j[(1, 0)] -= 3.0 * self.h3 * z2;
-        j[(3, 0)] -= 3.0 * self.p3 * z2;
-        j
+        VectorField::new(self).jacobian(x, gamma)
     }
 
     /// `A(0, μ)` of eq. (51) at `Γ = Γ0 + μ` (s⁻¹): the Jacobian at the equilibrium.
-    #[rustfmt::skip]
     pub fn linear_matrix(&self, gamma: f64) -> Mat4 {
-        let (a, rho, s) = (self.a, self.rho, self.sigma);
-        Matrix4::new(
-            0.0, 1.0, 0.0, 0.0,
-            -self.h1, -gamma, a, -rho * gamma,
-            0.0, 0.0, 0.0, 1.0,
-            -self.p1, rho * s * gamma, -rho * s * a, -gamma * s,
-        )
+        VectorField::new(self).linear_matrix(gamma)
     }
 
     /// `A¹ = ∂A(0, μ)/∂μ` of eq. (52) (dimensionless).
-    #[rustfmt::skip]
     pub fn a1_matrix(&self) -> Mat4 {
-        let (rho, s) = (self.rho, self.sigma);
-        Matrix4::new(
-            0.0, 0.0, 0.0, 0.0,
-            0.0, -1.0, 0.0, -rho,
-            0.0, 0.0, 0.0, 0.0,
-            0.0, rho * s, 0.0, -s,
-        )
+        VectorField::new(self).a1_matrix()
+    }
+
+    /// α' of eq. (59), the closed form (dimensionless): the speed at which the critical pair
+    /// crosses the imaginary axis, `d Re λ/dΓ` at Γ0.
+    pub fn alpha_prime_closed_form(&self) -> f64 {
+        let (a, h1, p1, rho, s) = (self.a, self.h1, self.p1, self.rho, self.sigma);
+        let b2 = self.beta_squared();
+        let g2 = self.gamma0_squared();
+        let bracket = -h1
+            + (h1 + rho * p1) / (s + 1.0)
+            + a * (p1 + s * rho * h1) * (s + 1.0) / (h1 * s - rho * p1);
+        -b2 * g2 * s * (s + 1.0) * (rho * rho + 1.0)
+            / (b2 * g2 * (s + 1.0) * (s + 1.0) + bracket * bracket)
     }
 }
 

@@ -17,8 +17,16 @@
 //! - Section 5: `V0 = 3.17 m/s` is `3.178…` truncated (with `f = 13.35·10⁶ N`, `m = 907 kg`,
 //!   `k = 2`: `V0 = f k/(m Γ0) = 3.1785 m/s`).
 
-use crate::model::{Mat4, WheelsetParams};
-use nalgebra::{Matrix4, SMatrix, SVector, Vector4};
+mod closed_forms;
+mod eigen;
+mod normal_form;
+
+pub use closed_forms::{alpha_prime_closed_form, ClosedForms};
+pub use eigen::refine_eigenpair;
+pub use normal_form::first_lyapunov;
+
+use crate::model::{ForceLaw, Mat4, VectorField, WheelsetParams};
+use nalgebra::{Matrix4, SVector, Vector4};
 use num_complex::Complex64 as C64;
 use serde::{Serialize, Serializer};
 use std::f64::consts::PI;
@@ -59,137 +67,6 @@ pub fn serialize_complex4<S: Serializer>(z: &[C64; 4], s: S) -> Result<S::Ok, S:
         seq.serialize_element(&Cx { re: v.re, im: v.im })?;
     }
     seq.end()
-}
-
-/// The paper's closed forms, evaluated from the parameters alone.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct ClosedForms {
-    /// β of eq. (55) (rad/s).
-    pub beta: f64,
-    /// Γ0 of eq. (57) (s⁻¹).
-    pub gamma0: f64,
-    /// λ1 = −Γ0(Σ+1)/2 of eq. (56) (s⁻¹), real part of the fast pair.
-    pub lambda1: f64,
-    /// The eigenvalues: `iβ, −iβ`, then the fast pair `λ1 ± iλ2` (s⁻¹; descending imaginary
-    /// part, then descending real part when the pair is real), from the characteristic polynomial
-    /// `(λ² + β²)(λ² − 2λ1λ + q)`, `q = a2 − β²`, `a2 = h1 + Γ0²Σ(1+ρ²) + ρΣA`.
-    #[serde(serialize_with = "serialize_complex4")]
-    pub eigenvalues: [C64; 4],
-    /// α' of eq. (59) (s⁻¹ per s⁻¹ of Γ: dimensionless).
-    pub alpha_prime: f64,
-    /// β' = Im δ'(0), from implicit differentiation of the characteristic polynomial
-    /// (dimensionless).
-    pub beta_prime: f64,
-    /// c1 of eq. (62) (dimensionless).
-    pub c1: f64,
-    /// The right eigenvector (61), normalised by (62), with the `h1 − β²` correction.
-    #[serde(skip)]
-    pub c: CVec4,
-    /// `(A − iβρΓ0)/c4^L` of eq. (66) for the unnormalised eigenvector (the paper's value 75).
-    #[serde(serialize_with = "serialize_complex")]
-    pub value_75: C64,
-    /// c2^L of eq. (65) (left eigenvector normalised so that `c^L·c = 1`).
-    #[serde(serialize_with = "serialize_complex")]
-    pub c2l: C64,
-    /// c4^L from eq. (66) (normalised with the normalised `c`).
-    #[serde(serialize_with = "serialize_complex")]
-    pub c4l: C64,
-}
-
-/// (59) alone, for validation.
-pub fn alpha_prime_closed_form(p: &WheelsetParams) -> f64 {
-    let (a, h1, p1, rho, s) = (p.a, p.h1, p.p1, p.rho, p.sigma);
-    let b2 = p.beta_squared();
-    let g2 = p.gamma0_squared();
-    let bracket = -h1
-        + (h1 + rho * p1) / (s + 1.0)
-        + a * (p1 + s * rho * h1) * (s + 1.0) / (h1 * s - rho * p1);
-    -b2 * g2 * s * (s + 1.0) * (rho * rho + 1.0)
-        / (b2 * g2 * (s + 1.0) * (s + 1.0) + bracket * bracket)
-}
-
-impl ClosedForms {
-    /// Evaluates the closed forms; the parameters must have passed validation (β², Γ0² > 0).
-    pub fn new(p: &WheelsetParams) -> Self {
-        let (a, h1, p1, rho, s) = (p.a, p.h1, p.p1, p.rho, p.sigma);
-        let b2 = p.beta_squared();
-        let beta = b2.sqrt();
-        let g2 = p.gamma0_squared();
-        let g0 = g2.sqrt();
-        let lambda1 = -g0 * (s + 1.0) / 2.0;
-        let a2 = h1 + g2 * s * (1.0 + rho * rho) + rho * s * a;
-        let q = a2 - b2;
-        let disc = lambda1 * lambda1 - q;
-        let (f1, f2) = if disc < 0.0 {
-            let l2 = (-disc).sqrt();
-            (C64::new(lambda1, l2), C64::new(lambda1, -l2))
-        } else {
-            // real fast pair; the smaller root from q/λ to avoid cancellation
-            let r = lambda1 - disc.sqrt();
-            (C64::new(q / r, 0.0), C64::new(r, 0.0))
-        };
-        let i = C64::i();
-        let eigenvalues = [C64::new(0.0, beta), C64::new(0.0, -beta), f1, f2];
-        // δ'(0) = −P_Γ/P_λ at λ = iβ (see module docs of the test for the derivation)
-        let lam = C64::new(0.0, beta);
-        let a3 = g0 * (1.0 + s);
-        let a1 = g0 * (h1 * s - rho * p1);
-        let p_lam = 4.0 * lam * lam * lam + 3.0 * a3 * lam * lam + 2.0 * a2 * lam + a1;
-        let p_gam = (1.0 + s) * lam * lam * lam
-            + 2.0 * g0 * s * (1.0 + rho * rho) * lam * lam
-            + (h1 * s - rho * p1) * lam;
-        let dprime = -p_gam / p_lam;
-        let alpha_prime = alpha_prime_closed_form(p);
-        // (62)
-        let d = C64::new(a, -beta * rho * g0);
-        let d2 = a * a + b2 * rho * rho * g2;
-        let brace = (a * (h1 - b2) - rho * b2 * g2).powi(2)
-            + d2 * d2
-            + b2 * g2 * (a + rho * (h1 - b2)).powi(2);
-        let c1 = (2.0 * d2 * d2 / ((b2 + 1.0) * brace)).sqrt();
-        // (61) with h1 − β²
-        let c3 = (h1 - b2 + i * beta * g0) / d;
-        let c4 = (-b2 * g0 + i * beta * (h1 - b2)) / d;
-        let c = CVec4::new(C64::new(c1, 0.0), i * beta * c1, c3 * c1, c4 * c1);
-        // (65), (66)
-        let r65 = (a * rho * s - b2 + i * beta * g0 * s) / d;
-        let k = h1 - b2 + i * beta * g0;
-        let value_75 = (g0 + 2.0 * i * beta) * (a * rho * s - b2 + i * beta * g0 * s)
-            - rho * s * g0 * d
-            - b2 * g0
-            + i * beta * (h1 - b2)
-            + (g0 * s + i * beta) * k
-            + rho * g0 * (a * rho * s - b2 + i * beta * g0 * s) * k / d;
-        // with the normalised c (first component c1): D/c4L = c1·value_75
-        let c4l = d / (value_75 * c1);
-        let c2l = c4l * r65;
-        Self {
-            beta,
-            gamma0: g0,
-            lambda1,
-            eigenvalues,
-            alpha_prime,
-            beta_prime: dprime.im,
-            c1,
-            c,
-            value_75,
-            c2l,
-            c4l,
-        }
-    }
-
-    /// `Re{(h3 c2^L + p3 c4^L) c1³}` of eq. (64): positive means the bifurcating orbit is
-    /// orbitally stable (nondimensional).
-    pub fn criterion_64(&self, p: &WheelsetParams) -> f64 {
-        ((p.h3 * self.c2l + p.p3 * self.c4l) * self.c1.powi(3)).re
-    }
-
-    /// The bound (76) as `(ratio, upper)`: (64) holds iff `p3 < ratio·h3` when `upper`, iff
-    /// `p3 > ratio·h3` otherwise (the paper: `p3 < 311.01 h3`).
-    pub fn p3_bound(&self) -> (f64, bool) {
-        let r = self.c2l.re / -self.c4l.re;
-        (r, self.c4l.re < 0.0)
-    }
 }
 
 /// Why no Hopf point could be computed.
@@ -260,6 +137,10 @@ pub struct HopfPoint {
     /// Weber's initial direction `p = b/|b|`, `b = Im c` (eq. 63).
     #[serde(skip)]
     pub p: SVector<f64, 4>,
+    /// The parameter set this Hopf point was computed for (so that a result cannot be paired
+    /// with other parameters).
+    #[serde(skip)]
+    pub params: WheelsetParams,
 }
 
 impl HopfPoint {
@@ -277,155 +158,87 @@ impl HopfPoint {
     }
 }
 
-fn cmat(m: &Mat4) -> CMat4 {
-    m.map(|x| C64::new(x, 0.0))
-}
-
-/// Smallest-singular-value null vector of a complex 4×4 matrix (right, and left as a row).
-fn null_vectors(m: &CMat4) -> (CVec4, CVec4) {
-    let svd = m.svd(true, true);
-    let (mut k, mut smin) = (0, f64::INFINITY);
-    for (i, s) in svd.singular_values.iter().enumerate() {
-        if *s < smin {
-            smin = *s;
-            k = i;
-        }
-    }
-    let vt = svd.v_t.expect("v_t requested");
-    let u = svd.u.expect("u requested");
-    let right = vt.row(k).transpose().map(|z| z.conj());
-    // left: u_k^H m ≈ 0, so the row vector is conj(u_k)
-    let left = u.column(k).map(|z| z.conj());
-    (right, left)
-}
-
-/// Newton refinement of an eigenpair `(λ, v)` of a real matrix, `v_k = 1` for the largest
-/// component. Returns the refined pair; quadratic convergence from a backward-stable start.
-pub fn refine_eigenpair(a: &Mat4, lambda: C64, v0: &CVec4) -> (C64, CVec4) {
-    let k = v0.icamax();
-    let mut v = v0 / v0[k];
-    let mut lam = lambda;
-    let ac = cmat(a);
-    for _ in 0..8 {
-        let r = ac * v - v * lam;
-        let mut jac = ac - CMat4::identity() * lam;
-        jac.set_column(k, &(-v));
-        let Some(dx) = jac.lu().solve(&(-r)) else {
-            break;
-        };
-        for j in 0..4 {
-            if j == k {
-                lam += dx[j];
-            } else {
-                v[j] += dx[j];
-            }
-        }
-        if dx.norm() <= 1e-16 * (v.norm() + lam.norm()) {
-            break;
-        }
-    }
-    (lam, v)
-}
-
-/// Number of eigenvalues with real part above the round-off level of the Schur decomposition
-/// (`64 ε ‖A‖_F`, so that noise at extreme Γ does not count as instability), and the eigenvalue
-/// with the largest real part.
-fn spectrum_summary(a: &Mat4) -> (usize, C64) {
-    let ev = a.complex_eigenvalues();
-    let noise = 64.0 * f64::EPSILON * a.norm();
-    let mut best = ev[0];
-    let mut n = 0;
-    for z in ev.iter() {
-        if z.re > noise {
-            n += 1;
-        }
-        if z.re > best.re {
-            best = *z;
-        }
-    }
-    (n, best)
-}
-
-/// Solves `(A(Γ) − iωI) v = 0, v_k = 1` for `(Γ, ω, v)` by Newton's method (8 real unknowns).
-fn bordered_hopf_newton(
-    p: &WheelsetParams,
-    gamma: f64,
-    omega: f64,
-    v0: &CVec4,
-) -> Result<(f64, f64, CVec4), HopfError> {
-    let k = v0.icamax();
-    let mut v = v0 / v0[k];
-    let (mut g, mut w) = (gamma, omega.abs());
-    if omega < 0.0 {
-        v = v.map(|z| z.conj());
-    }
-    let a1 = cmat(&p.a1_matrix());
-    let i = C64::i();
-    let others: Vec<usize> = (0..4).filter(|&j| j != k).collect();
-    for it in 0..60 {
-        let am = cmat(&p.linear_matrix(g)) - CMat4::identity() * C64::new(0.0, w);
-        let r = am * v;
-        let mut jac = SMatrix::<f64, 8, 8>::zeros();
-        let cols: [CVec4; 8] = [
-            a1 * v,
-            -v * i,
-            am.column(others[0]).into(),
-            am.column(others[0]) * i,
-            am.column(others[1]).into(),
-            am.column(others[1]) * i,
-            am.column(others[2]).into(),
-            am.column(others[2]) * i,
-        ];
-        for (c, col) in cols.iter().enumerate() {
-            for rr in 0..4 {
-                jac[(rr, c)] = col[rr].re;
-                jac[(rr + 4, c)] = col[rr].im;
-            }
-        }
-        let mut rhs = SVector::<f64, 8>::zeros();
-        for rr in 0..4 {
-            rhs[rr] = -r[rr].re;
-            rhs[rr + 4] = -r[rr].im;
-        }
-        let dx = jac.lu().solve(&rhs).ok_or_else(|| {
-            HopfError::NotConverged(format!("singular bordered system at Gamma = {g:e}"))
-        })?;
-        g += dx[0];
-        w += dx[1];
-        for (n, &j) in others.iter().enumerate() {
-            v[j] += C64::new(dx[2 + 2 * n], dx[3 + 2 * n]);
-        }
-        if !(g.is_finite() && w.is_finite()) {
-            return Err(HopfError::NotConverged(
-                "Newton iterate is not finite".into(),
-            ));
-        }
-        let small = dx[0].abs() <= 4.0 * f64::EPSILON * g.abs()
-            && dx[1].abs() <= 4.0 * f64::EPSILON * w.abs();
-        if small || (it > 3 && dx.norm() == 0.0) {
-            return Ok((g, w, v));
-        }
-    }
-    // accept if the last step was at round-off level even though the strict test failed
-    Ok((g, w, v))
-}
-
 /// Finds the Hopf point numerically from the Jacobian and derives everything the branch needs.
 ///
 /// Validation runs first ([`WheelsetParams::validate`]); the crossing is then found without
 /// using the closed forms: a logarithmic scan of `Γ ∈ [10⁻³, 10⁹] s⁻¹` counts unstable
 /// eigenvalues, bisection narrows the bracket of the last loss of stability, and Newton on the
-/// bordered eigen-system converges to round-off.
+/// bordered eigen-system converges to round-off. Everything is computed from the model's vector
+/// field ([`VectorField`], the sum of its force laws); only criterion (64) and the bound (76)
+/// are the paper's expressions for its cubic profiles (they apply to every model here, whose
+/// other laws vanish near `z = 0`).
 pub fn analyse(p: &WheelsetParams) -> Result<HopfPoint, HopfError> {
     p.validate().map_err(HopfError::Invalid)?;
-    // scan
+    analyse_field(p, &VectorField::new(p))
+}
+
+/// [`analyse`] for any vector field: `p` supplies the speed conversion and the paper's
+/// cubic coefficients for criterion (64).
+pub fn analyse_field<L: ForceLaw>(
+    p: &WheelsetParams,
+    field: &VectorField<L>,
+) -> Result<HopfPoint, HopfError> {
+    let (gmid, lam, v0) = bracket_crossing(field)?;
+    let (gamma0, beta, v) = eigen::bordered_hopf_newton(field, gmid, lam.im, &v0)?;
+    if !(gamma0 > 0.0 && beta > 0.0) {
+        return Err(HopfError::NotConverged(format!(
+            "Newton converged to Gamma0 = {gamma0:e}, beta = {beta:e}"
+        )));
+    }
+    let a0 = field.linear_matrix(gamma0);
+    let ib = C64::new(0.0, beta);
+    let (c, cl) = eigenvectors(&a0, ib, &v);
+    let eigenvalues = spectrum(&a0, ib, beta)?;
+    // δ'(0) = c^L A¹ c / (c^L c)
+    let a1 = eigen::cmat(&field.a1_matrix());
+    let dprime = (cl.transpose() * (a1 * c))[0];
+    let alpha_prime = dprime.re;
+    if alpha_prime == 0.0 || !alpha_prime.is_finite() {
+        return Err(HopfError::NoCrossing(format!(
+            "Hopf condition (ii) fails: alpha' = {alpha_prime:e}"
+        )));
+    }
+    let c1 = c[0].re;
+    let criterion_64 = ((p.h3 * cl[1] + p.p3 * cl[3]) * c1.powi(3)).re;
+    let first_lyapunov = normal_form::first_lyapunov(field, &a0, beta, &c, &cl);
+    // p = b/|b|, b = Im c (eq. 63); x(0) = εp  ⇒  radius r = ε/(√2|b|)
+    let b = c.map(|z| z.im);
+    let eta0 = -beta * first_lyapunov / (2.0 * alpha_prime * b.norm_squared());
+    Ok(HopfPoint {
+        gamma0,
+        beta,
+        period0: 2.0 * PI / beta,
+        critical_speed: p.speed_from_gamma(gamma0),
+        alpha_prime,
+        beta_prime: dprime.im,
+        eigenvalues,
+        c1,
+        criterion_64,
+        p3_bound_ratio: cl[1].re / -cl[3].re,
+        p3_bound_upper: cl[3].re < 0.0,
+        first_lyapunov,
+        supercritical: first_lyapunov < 0.0,
+        eta0,
+        lateral_amplitude_per_epsilon: c1 / b.norm(),
+        c,
+        cl,
+        p: b / b.norm(),
+        params: *p,
+    })
+}
+
+/// The crossing bracketed: a scan of the unstable count over `Γ ∈ [10⁻³, 10⁹] s⁻¹`, bisection
+/// of the last loss of stability; returns the bracket's midpoint, the eigenvalue with the
+/// largest real part there and its eigenvector (the start of the bordered Newton iteration).
+fn bracket_crossing<L: ForceLaw>(field: &VectorField<L>) -> Result<(f64, C64, CVec4), HopfError> {
+    let unstable = |g: f64| eigen::spectrum_summary(&field.linear_matrix(g)).0;
     let n = 241;
     let (lo, hi) = (1e-3f64, 1e9f64);
     let grid = |j: usize| lo * (hi / lo).powf(j as f64 / (n - 1) as f64);
     let mut bracket = None;
-    let mut prev = spectrum_summary(&p.linear_matrix(grid(0))).0;
+    let mut prev = unstable(grid(0));
     for j in 1..n {
-        let cur = spectrum_summary(&p.linear_matrix(grid(j))).0;
+        let cur = unstable(grid(j));
         if prev > 0 && cur == 0 {
             bracket = Some((grid(j - 1), grid(j)));
         }
@@ -439,45 +252,43 @@ pub fn analyse(p: &WheelsetParams) -> Result<HopfPoint, HopfError> {
     // bisection: unstable at glo, stable at ghi
     for _ in 0..30 {
         let mid = (glo * ghi).sqrt();
-        if spectrum_summary(&p.linear_matrix(mid)).0 > 0 {
+        if unstable(mid) > 0 {
             glo = mid;
         } else {
             ghi = mid;
         }
     }
     let gmid = (glo * ghi).sqrt();
-    let am = p.linear_matrix(gmid);
-    let (_, lam) = spectrum_summary(&am);
-    let (_, v0) = {
-        let shifted = cmat(&am) - CMat4::identity() * lam;
-        let (r, l) = null_vectors(&shifted);
-        (l, r)
-    };
-    let (gamma0, beta, v) = bordered_hopf_newton(p, gmid, lam.im, &v0)?;
-    if !(gamma0 > 0.0 && beta > 0.0) {
-        return Err(HopfError::NotConverged(format!(
-            "Newton converged to Gamma0 = {gamma0:e}, beta = {beta:e}"
-        )));
-    }
-    let a0 = p.linear_matrix(gamma0);
-    let ib = C64::new(0.0, beta);
-    // right eigenvector normalised as in (23) with real first component
+    let am = field.linear_matrix(gmid);
+    let (_, lam) = eigen::spectrum_summary(&am);
+    let (v0, _) = eigen::null_vectors(&(eigen::cmat(&am) - CMat4::identity() * lam));
+    Ok((gmid, lam, v0))
+}
+
+/// The right eigenvector of `A⁰` for `iβ` normalised as in (23) with real first component, and
+/// the left one (row) normalised `c^L·c = 1`.
+fn eigenvectors(a0: &Mat4, ib: C64, v: &CVec4) -> (CVec4, CVec4) {
     let scale = v[0];
     let mut c = v / scale;
     let nrm2: f64 = c.iter().map(|z| z.norm_sqr()).sum();
     c *= C64::new((2.0 / nrm2).sqrt(), 0.0);
     // left eigenvector: null row of A − iβI, refined on the transpose
-    let (_, l0) = null_vectors(&(cmat(&a0) - CMat4::identity() * ib));
+    let (_, l0) = eigen::null_vectors(&(eigen::cmat(a0) - CMat4::identity() * ib));
     let (_, wl) = refine_eigenpair(&a0.transpose(), ib, &l0);
     let cl = wl / (wl.transpose() * c)[0];
-    // eigenvalues: slow pair exact from Newton, fast pair from Schur refined by Newton
+    (c, cl)
+}
+
+/// The four eigenvalues of `A⁰`: the critical pair exact from Newton, the other two from Schur
+/// refined by Newton, ordered by descending imaginary, then real part (as in [`ClosedForms`]);
+/// refuses when one of them lies on the imaginary axis (Hopf condition (i)).
+fn spectrum(a0: &Mat4, ib: C64, beta: f64) -> Result<[C64; 4], HopfError> {
     let ev = a0.complex_eigenvalues();
     let mut fast: Vec<C64> = ev
         .iter()
         .copied()
         .filter(|z| (z - ib).norm() > 1e-6 * beta && (z + ib).norm() > 1e-6 * beta)
         .collect();
-    // order: descending imaginary part, then descending real part (as in ClosedForms)
     fast.sort_by(|x, y| {
         (y.im, y.re)
             .partial_cmp(&(x.im, x.re))
@@ -491,8 +302,8 @@ pub fn analyse(p: &WheelsetParams) -> Result<HopfPoint, HopfError> {
     }
     let mut eigenvalues = [ib, ib.conj(), fast[0], fast[1]];
     for e in eigenvalues.iter_mut().skip(2) {
-        let (_, nv) = null_vectors(&(cmat(&a0) - CMat4::identity() * *e));
-        *e = refine_eigenpair(&a0, *e, &nv).0;
+        let (_, nv) = eigen::null_vectors(&(eigen::cmat(a0) - CMat4::identity() * *e));
+        *e = refine_eigenpair(a0, *e, &nv).0;
     }
     // Hopf condition (i): no other eigenvalue on the imaginary axis at n·iβ
     for e in &eigenvalues[2..] {
@@ -502,50 +313,5 @@ pub fn analyse(p: &WheelsetParams) -> Result<HopfPoint, HopfError> {
             )));
         }
     }
-    // δ'(0) = c^L A¹ c / (c^L c)
-    let a1 = cmat(&p.a1_matrix());
-    let dprime = (cl.transpose() * (a1 * c))[0];
-    let alpha_prime = dprime.re;
-    if alpha_prime == 0.0 || !alpha_prime.is_finite() {
-        return Err(HopfError::NoCrossing(format!(
-            "Hopf condition (ii) fails: alpha' = {alpha_prime:e}"
-        )));
-    }
-    let c1 = c[0].re;
-    let criterion_64 = ((p.h3 * cl[1] + p.p3 * cl[3]) * c1.powi(3)).re;
-    let p3_bound_ratio = cl[1].re / -cl[3].re;
-    let p3_bound_upper = cl[3].re < 0.0;
-    // first Lyapunov coefficient, Kuznetsov: q = c/|c|, w^T q = 1, C(q,q,q̄)_2 = −6 h3 q1² q̄1 …
-    let q = c / C64::new(c.norm(), 0.0);
-    let w = cl * C64::new(c.norm(), 0.0); // w^T q = cl^T c = 1
-    let q1 = q[0];
-    let cube = q1 * q1 * q1.conj();
-    let wc = w[1] * (-6.0 * p.h3) * cube + w[3] * (-6.0 * p.p3) * cube;
-    let first_lyapunov = wc.re / (2.0 * beta);
-    // p = b/|b|, b = Im c (eq. 63); x(0) = εp  ⇒  radius r = ε/(√2|b|)
-    let b = c.map(|z| z.im);
-    let pvec = b / b.norm();
-    let eta0 = -beta * first_lyapunov / (2.0 * alpha_prime * b.norm_squared());
-    let lateral_amplitude_per_epsilon = c1 / b.norm();
-    let critical_speed = p.speed_from_gamma(gamma0);
-    Ok(HopfPoint {
-        gamma0,
-        beta,
-        period0: 2.0 * PI / beta,
-        critical_speed,
-        alpha_prime,
-        beta_prime: dprime.im,
-        eigenvalues,
-        c1,
-        criterion_64,
-        p3_bound_ratio,
-        p3_bound_upper,
-        first_lyapunov,
-        supercritical: first_lyapunov < 0.0,
-        eta0,
-        lateral_amplitude_per_epsilon,
-        c,
-        cl,
-        p: pvec,
-    })
+    Ok(eigenvalues)
 }
