@@ -1,7 +1,7 @@
 //! The command-line front end (`hopf-wheelset`): the same computations as the ROS node, offline,
 //! as tables, JSON or CSV. I/O only; every number comes from the numerical core.
 
-use crate::config::{Config, PARAMS};
+use crate::config::{BranchMethod, Config, PARAMS};
 use crate::hopf::{self, HopfPoint};
 use crate::params_file::{self, ParamValue};
 use crate::weber::{self, Branch, BranchPoint};
@@ -206,10 +206,14 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Branch { common: c, method } => {
             let mut cfg = load_config(c.params.as_deref(), &c.set)?;
             if let Some(m) = method {
-                cfg.branch.branch_method = usize::from(m == "continuation");
+                cfg.branch.branch_method = if m == "continuation" {
+                    BranchMethod::Continuation
+                } else {
+                    BranchMethod::Weber
+                };
             }
             let h = hopf::analyse(&cfg.wheelset).map_err(|e| e.to_string())?;
-            if cfg.branch.branch_method == 1 {
+            if cfg.branch.branch_method == BranchMethod::Continuation {
                 return run_continuation(&cfg, &h, &c);
             }
             let n = cfg.branch.epsilon_points;

@@ -1,10 +1,96 @@
 //! The whole parameter set of one computation (wheelset + algorithm settings), addressed by
-//! name. The names are the same in `params/*.yaml`, `-p name=value` on the CLI, `-p name:=value`
-//! in `--ros-args` and `ros2 param set`; every route ends in [`Config::set`] and
-//! [`Config::validate`].
+//! name, and **the parameter table** [`PARAMS`]: every parameter declared once, with its name,
+//! unit, meaning, rule, ROS type and (for counts) range, and the field it lives in. The names are
+//! the same in `params/*.yaml`, `-p name=value` on the CLI, `-p name:=value` in `--ros-args` and
+//! `ros2 param set`; every route ends in [`Config::set`] and [`Config::validate`]. The CLI's
+//! `params` listing, the parameter files, the ROS declarations and descriptors, the validation
+//! messages and the README's parameter table are all made from [`PARAMS`].
+//!
+//! Adding a parameter is one row of [`PARAMS`] plus its field (and the field's default in
+//! [`WheelsetParams::paper`] or [`BranchSettings::default`]); a rule that ties it to other
+//! parameters is one more [`SetRule`].
 
-use crate::model::{ParamError, WheelsetParams};
+use crate::model::{Readable, WheelsetParams};
 use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Weber's iteration (44): which update of the unknowns `(w, η, P)` it takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(into = "u8", try_from = "u8")]
+pub enum WeberAcceleration {
+    /// The chord method (44) with the fixed matrix M, as in the paper (ROS/YAML code 0).
+    #[default]
+    Chord,
+    /// Newton's method on the same unknowns with the exact Jacobian (code 1).
+    Newton,
+}
+
+/// How the branch of periodic orbits is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(into = "u8", try_from = "u8")]
+pub enum BranchMethod {
+    /// Weber's algorithm, as in the paper (ROS/YAML code 0).
+    #[default]
+    Weber,
+    /// Continuation: Newton shooting with pseudo-arclength, started from Weber's first points
+    /// (code 1).
+    Continuation,
+}
+
+/// An algorithm choice stored as an integer code in parameter files and ROS parameters.
+pub trait Choice: Copy + Sized + 'static {
+    /// The choices in code order (code = index), each with its label for messages.
+    const ALL: &'static [(Self, &'static str)];
+    /// The integer code (0, 1, …) of this choice.
+    fn code(self) -> usize;
+    /// The choice of a code, if there is one.
+    fn from_code(code: usize) -> Option<Self> {
+        Self::ALL.get(code).map(|(c, _)| *c)
+    }
+    /// The labels in code order.
+    fn labels() -> Vec<&'static str> {
+        Self::ALL.iter().map(|(_, l)| *l).collect()
+    }
+}
+
+impl Choice for WeberAcceleration {
+    const ALL: &'static [(Self, &'static str)] = &[
+        (WeberAcceleration::Chord, "chord iteration, the paper"),
+        (WeberAcceleration::Newton, "Newton"),
+    ];
+    fn code(self) -> usize {
+        self as usize
+    }
+}
+
+impl Choice for BranchMethod {
+    const ALL: &'static [(Self, &'static str)] = &[
+        (BranchMethod::Weber, "Weber"),
+        (BranchMethod::Continuation, "continuation"),
+    ];
+    fn code(self) -> usize {
+        self as usize
+    }
+}
+
+macro_rules! code_conversions {
+    ($t:ty) => {
+        impl From<$t> for u8 {
+            fn from(c: $t) -> u8 {
+                c.code() as u8
+            }
+        }
+        impl TryFrom<u8> for $t {
+            type Error = String;
+            fn try_from(v: u8) -> Result<Self, String> {
+                <$t as Choice>::from_code(v as usize)
+                    .ok_or_else(|| format!("{v} is not a code of {}", stringify!($t)))
+            }
+        }
+    };
+}
+code_conversions!(WeberAcceleration);
+code_conversions!(BranchMethod);
 
 /// Settings of the branch computation and of the time-series simulation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -44,12 +130,12 @@ pub struct BranchSettings {
     pub continuation_step: f64,
     /// Cap on the number of continuation points.
     pub continuation_max_points: usize,
-    /// Weber's iteration: 0 = the chord method (44) with the fixed matrix M (the paper),
-    /// 1 = Newton's method on the same unknowns (w, η, P) with the exact Jacobian.
-    pub weber_acceleration: usize,
-    /// Branch method: 0 = Weber's algorithm (the paper), 1 = continuation (Newton shooting
-    /// with pseudo-arclength, started from Weber's first points).
-    pub branch_method: usize,
+    /// Weber's iteration: the chord method (44) with the fixed matrix M (the paper), or Newton's
+    /// method on the same unknowns (w, η, P) with the exact Jacobian (ROS/YAML codes 0 and 1).
+    pub weber_acceleration: WeberAcceleration,
+    /// Branch method: Weber's algorithm (the paper) or continuation (Newton shooting with
+    /// pseudo-arclength, started from Weber's first points) (ROS/YAML codes 0 and 1).
+    pub branch_method: BranchMethod,
 }
 
 impl Default for BranchSettings {
@@ -69,8 +155,8 @@ impl Default for BranchSettings {
             max_lateral_amplitude: 5.0,
             continuation_step: 0.02,
             continuation_max_points: 2000,
-            branch_method: 0,
-            weber_acceleration: 0,
+            branch_method: BranchMethod::Weber,
+            weber_acceleration: WeberAcceleration::Chord,
         }
     }
 }
@@ -85,6 +171,8 @@ pub mod limits {
     pub const STEPS_PER_PERIOD: (usize, usize) = (16, 100_000);
     /// Most samples in a time series or an orbit.
     pub const MAX_SAMPLES: usize = 100_000;
+    /// Most points of a continued branch.
+    pub const MAX_CONTINUATION_POINTS: usize = 100_000;
     /// Largest `~/get_orbit` answer (bytes of CDR): below RustDDS's 64 kB fragmentation
     /// threshold, because a fragmented reply from RustDDS 0.15.1 never reaches a Fast DDS client
     /// (RustDDS writes a stray byte into every DATA_FRAG with inline QoS, and a reply has
@@ -94,6 +182,9 @@ pub mod limits {
     pub const MAX_SERVICE_REPLY_BYTES: usize = 60_000;
     /// Longest simulated time series (s).
     pub const MAX_SIMULATION_DURATION: f64 = 3600.0;
+    /// Smallest relative Weber tolerance: below double-precision round-off the iteration cannot
+    /// meet it.
+    pub const MIN_WEBER_TOLERANCE: f64 = 1e-15;
 }
 
 /// Everything one computation depends on.
@@ -110,11 +201,89 @@ pub struct Config {
 pub enum ParamKind {
     /// A real number (ROS `double`).
     Double,
-    /// A non-negative count (ROS `integer`).
+    /// A non-negative count or an algorithm code (ROS `integer`).
     Integer,
 }
 
-/// Name, unit and meaning of one parameter.
+/// Which part of [`Config`] a parameter belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Group {
+    /// [`Config::wheelset`]: checked by [`WheelsetParams::validate`] too.
+    Wheelset,
+    /// [`Config::branch`]: algorithm and simulation settings.
+    Settings,
+}
+
+/// One end of the allowed interval of a real parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Bound {
+    /// No bound on this side (only finiteness).
+    Unbounded,
+    /// The value may equal it.
+    Inclusive(f64),
+    /// The value must be strictly beyond it.
+    Exclusive(f64),
+}
+
+/// The rule one parameter's value must obey on its own (rules between parameters are
+/// [`SetRule`]s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Rule {
+    /// A finite real number within `min` and `max`.
+    Real {
+        /// Lower end.
+        min: Bound,
+        /// Upper end.
+        max: Bound,
+    },
+    /// A whole number from `min` to `max` (both included).
+    Count {
+        /// Smallest allowed.
+        min: u64,
+        /// Largest allowed.
+        max: u64,
+    },
+    /// One of a fixed list of choices, by code 0, 1, … (labels in code order).
+    Choice(&'static [&'static str]),
+}
+
+const FINITE: Rule = Rule::Real {
+    min: Bound::Unbounded,
+    max: Bound::Unbounded,
+};
+const POSITIVE: Rule = Rule::Real {
+    min: Bound::Exclusive(0.0),
+    max: Bound::Unbounded,
+};
+const fn count(min: usize, max: usize) -> Rule {
+    Rule::Count {
+        min: min as u64,
+        max: max as u64,
+    }
+}
+
+/// Where a parameter's value lives in [`Config`].
+#[derive(Clone, Copy)]
+pub enum Slot {
+    /// A real number.
+    Real(fn(&Config) -> f64, fn(&mut Config) -> &mut f64),
+    /// A count.
+    Count(fn(&Config) -> usize, fn(&mut Config) -> &mut usize),
+    /// An algorithm choice, by its code.
+    Choice(fn(&Config) -> usize, fn(&mut Config, usize) -> bool),
+}
+
+impl fmt::Debug for Slot {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Slot::Real(..) => "Real",
+            Slot::Count(..) => "Count",
+            Slot::Choice(..) => "Choice",
+        })
+    }
+}
+
+/// One row of the parameter table: everything about one parameter.
 #[derive(Debug, Clone, Copy)]
 pub struct ParamSpec {
     /// The parameter's name.
@@ -123,152 +292,309 @@ pub struct ParamSpec {
     pub unit: &'static str,
     /// What it is.
     pub description: &'static str,
-    /// Real or count.
+    /// Real or count (its ROS type).
     pub kind: ParamKind,
+    /// The rule its value must obey on its own.
+    pub rule: Rule,
+    /// Why the rule is what it is, where it is not obvious (appended to refusals).
+    pub why: &'static str,
+    /// Wheelset or settings.
+    pub group: Group,
+    /// Where the value lives.
+    pub slot: Slot,
 }
 
-macro_rules! spec {
-    ($n:literal, $u:literal, $d:literal) => {
+macro_rules! real {
+    ($($f:ident).+) => {
+        Slot::Real(|c| c.$($f).+, |c| &mut c.$($f).+)
+    };
+}
+macro_rules! count_slot {
+    ($($f:ident).+) => {
+        Slot::Count(|c| c.$($f).+, |c| &mut c.$($f).+)
+    };
+}
+macro_rules! choice {
+    ($($f:ident).+) => {
+        Slot::Choice(
+            |c| c.$($f).+.code(),
+            |c, v| match Choice::from_code(v) {
+                Some(x) => {
+                    c.$($f).+ = x;
+                    true
+                }
+                None => false,
+            },
+        )
+    };
+}
+
+/// A wheelset parameter (a real number).
+macro_rules! wheelset {
+    ($f:ident, $u:literal, $rule:expr, $why:literal, $d:literal) => {
         ParamSpec {
-            name: $n,
+            name: stringify!($f),
             unit: $u,
             description: $d,
             kind: ParamKind::Double,
+            rule: $rule,
+            why: $why,
+            group: Group::Wheelset,
+            slot: real!(wheelset.$f),
         }
     };
-    ($n:literal, $u:literal, $d:literal, int) => {
+}
+
+/// A setting (of [`BranchSettings`], the field of the same name).
+macro_rules! setting {
+    ($f:ident, $u:literal, $kind:ident, $rule:expr, $why:literal, $slot:ident, $d:literal) => {
         ParamSpec {
-            name: $n,
+            name: stringify!($f),
             unit: $u,
             description: $d,
-            kind: ParamKind::Integer,
+            kind: ParamKind::$kind,
+            rule: $rule,
+            why: $why,
+            group: Group::Settings,
+            slot: $slot!(branch.$f),
         }
     };
 }
 
 /// Every parameter, in a stable order (the order of `params/*.yaml`).
 pub const PARAMS: &[ParamSpec] = &[
-    spec!(
-        "a",
+    wheelset!(
+        a,
         "s^-2",
+        POSITIVE,
+        "",
         "A = f k/(m b), yaw-lateral creep stiffness (eq. 48)"
     ),
-    spec!("h1", "s^-2", "linear rail-profile coefficient (eq. 48)"),
-    spec!("h3", "s^-2", "cubic rail-profile coefficient (eq. 48)"),
-    spec!("p1", "s^-2", "linear wheel-profile coefficient (eq. 48)"),
-    spec!("p3", "s^-2", "cubic wheel-profile coefficient (eq. 48)"),
-    spec!("rho", "1", "spin/lateral creep ratio f23/(f b) (eq. 48)"),
-    spec!("sigma", "1", "inertia ratio 2 m b^2/(I k) (eq. 48)"),
-    spec!("k", "1", "creep-force factor in Gamma = f k/(m V)"),
-    spec!("mass", "kg", "wheelset mass m"),
-    spec!(
-        "creep_coefficient",
+    wheelset!(
+        h1,
+        "s^-2",
+        POSITIVE,
+        "",
+        "linear rail-profile coefficient (eq. 48)"
+    ),
+    wheelset!(
+        h3,
+        "s^-2",
+        FINITE,
+        "",
+        "cubic rail-profile coefficient (eq. 48)"
+    ),
+    wheelset!(
+        p1,
+        "s^-2",
+        FINITE,
+        "",
+        "linear wheel-profile coefficient (eq. 48)"
+    ),
+    wheelset!(
+        p3,
+        "s^-2",
+        FINITE,
+        "",
+        "cubic wheel-profile coefficient (eq. 48)"
+    ),
+    wheelset!(
+        rho,
+        "1",
+        Rule::Real {
+            min: Bound::Inclusive(0.0),
+            max: Bound::Unbounded
+        },
+        "spin/lateral creep ratio f23/(f b)",
+        "spin/lateral creep ratio f23/(f b) (eq. 48)"
+    ),
+    wheelset!(
+        sigma,
+        "1",
+        POSITIVE,
+        "",
+        "inertia ratio 2 m b^2/(I k) (eq. 48)"
+    ),
+    wheelset!(
+        k,
+        "1",
+        POSITIVE,
+        "",
+        "creep-force factor in Gamma = f k/(m V)"
+    ),
+    wheelset!(mass, "kg", POSITIVE, "", "wheelset mass m"),
+    wheelset!(
+        creep_coefficient,
         "N",
+        POSITIVE,
+        "",
         "lateral/longitudinal creep coefficient f"
     ),
-    spec!("semi_gauge", "m", "semi-gauge b of the track"),
-    spec!("wheel_radius", "m", "rolling radius r"),
-    spec!("axle_load", "N", "total axle load W"),
-    spec!(
-        "epsilon_max",
+    wheelset!(semi_gauge, "m", POSITIVE, "", "semi-gauge b of the track"),
+    wheelset!(wheel_radius, "m", POSITIVE, "", "rolling radius r"),
+    wheelset!(axle_load, "N", POSITIVE, "", "total axle load W"),
+    setting!(
+        epsilon_max,
         "1",
+        Double,
+        POSITIVE,
+        "",
+        real,
         "largest amplitude parameter epsilon of the sweep"
     ),
-    spec!(
-        "epsilon_points",
+    setting!(
+        epsilon_points,
         "1",
-        "number of epsilon values in the sweep",
-        int
+        Integer,
+        count(1, limits::MAX_EPSILON_POINTS),
+        "",
+        count_slot,
+        "number of epsilon values in the sweep"
     ),
-    spec!(
-        "weber_tolerance",
+    setting!(
+        weber_tolerance,
         "1",
+        Double,
+        Rule::Real {
+            min: Bound::Inclusive(limits::MIN_WEBER_TOLERANCE),
+            max: Bound::Unbounded
+        },
+        "below double-precision round-off the iteration cannot meet it",
+        real,
         "relative convergence tolerance of Weber's iteration (44)"
     ),
-    spec!(
-        "weber_max_iterations",
+    setting!(
+        weber_max_iterations,
         "1",
-        "cap on Weber iterations per epsilon",
-        int
+        Integer,
+        count(1, limits::MAX_WEBER_ITERATIONS),
+        "",
+        count_slot,
+        "cap on Weber iterations per epsilon"
     ),
-    spec!(
-        "steps_per_period",
+    setting!(
+        steps_per_period,
         "1",
-        "Radau IIA steps per period: Weber's sweep, orbits at a speed, simulation",
-        int
+        Integer,
+        count(limits::STEPS_PER_PERIOD.0, limits::STEPS_PER_PERIOD.1),
+        "",
+        count_slot,
+        "Radau IIA steps per period: Weber's sweep, orbits at a speed, simulation"
     ),
-    spec!(
-        "simulation_speed",
+    setting!(
+        simulation_speed,
         "m/s",
+        Double,
+        POSITIVE,
+        "",
+        real,
         "forward speed of the simulated time series"
     ),
-    spec!(
-        "simulation_duration",
+    setting!(
+        simulation_duration,
         "s",
+        Double,
+        Rule::Real {
+            min: Bound::Exclusive(0.0),
+            max: Bound::Inclusive(limits::MAX_SIMULATION_DURATION)
+        },
+        "",
+        real,
         "length of the simulated time series"
     ),
-    spec!(
-        "simulation_samples",
+    setting!(
+        simulation_samples,
         "1",
-        "number of samples of the simulated time series",
-        int
+        Integer,
+        count(2, limits::MAX_SAMPLES),
+        "",
+        count_slot,
+        "number of samples of the simulated time series"
     ),
-    spec!(
-        "simulation_initial_z",
+    setting!(
+        simulation_initial_z,
         "1",
+        Double,
+        FINITE,
+        "",
+        real,
         "initial lateral displacement z(0) = y/b of the simulation"
     ),
-    spec!("max_speed_ratio", "1", "continuation ends at this V/V0"),
-    spec!(
-        "max_lateral_amplitude",
+    setting!(
+        max_speed_ratio,
         "1",
+        Double,
+        Rule::Real {
+            min: Bound::Exclusive(1.0),
+            max: Bound::Unbounded
+        },
+        "it is V/V0 where continuation ends",
+        real,
+        "continuation ends at this V/V0"
+    ),
+    setting!(
+        max_lateral_amplitude,
+        "1",
+        Double,
+        POSITIVE,
+        "",
+        real,
         "continuation ends at this max|z| (z = y/b)"
     ),
-    spec!(
-        "continuation_steps_per_period",
+    setting!(
+        continuation_steps_per_period,
         "1",
-        "Radau IIA steps per period along the continued branch",
-        int
+        Integer,
+        count(limits::STEPS_PER_PERIOD.0, limits::STEPS_PER_PERIOD.1),
+        "",
+        count_slot,
+        "Radau IIA steps per period along the continued branch"
     ),
-    spec!(
-        "continuation_step",
+    setting!(
+        continuation_step,
         "1",
+        Double,
+        Rule::Real {
+            min: Bound::Exclusive(0.0),
+            max: Bound::Inclusive(1.0)
+        },
+        "scaled units",
+        real,
         "initial pseudo-arclength step (scaled unknowns)"
     ),
-    spec!(
-        "continuation_max_points",
+    setting!(
+        continuation_max_points,
         "1",
-        "cap on the number of continuation points",
-        int
+        Integer,
+        count(2, limits::MAX_CONTINUATION_POINTS),
+        "",
+        count_slot,
+        "cap on the number of continuation points"
     ),
-    spec!(
-        "branch_method",
+    setting!(
+        branch_method,
         "1",
-        "0 = Weber's algorithm (paper), 1 = continuation",
-        int
+        Integer,
+        Rule::Choice(&["Weber", "continuation"]),
+        "",
+        choice,
+        "0 = Weber's algorithm (paper), 1 = continuation"
     ),
-    spec!(
-        "weber_acceleration",
+    setting!(
+        weber_acceleration,
         "1",
-        "0 = chord iteration (44) as in the paper, 1 = Newton on the same unknowns",
-        int
+        Integer,
+        Rule::Choice(&["chord iteration, the paper", "Newton"]),
+        "",
+        choice,
+        "0 = chord iteration (44) as in the paper, 1 = Newton on the same unknowns"
     ),
 ];
 
 /// The allowed range `[lo, hi]` of an integer parameter, as [`Config::validate`] enforces it
 /// (the node's `ros2 param describe` shows it).
 pub fn integer_range(name: &str) -> Option<(u64, u64)> {
-    let (lo, hi) = limits::STEPS_PER_PERIOD;
-    let r = match name {
-        "epsilon_points" => (1, limits::MAX_EPSILON_POINTS),
-        "weber_max_iterations" => (1, limits::MAX_WEBER_ITERATIONS),
-        "steps_per_period" | "continuation_steps_per_period" => (lo, hi),
-        "simulation_samples" => (2, limits::MAX_SAMPLES),
-        "continuation_max_points" => (2, 100_000),
-        "branch_method" | "weber_acceleration" => (0, 1),
-        _ => return None,
-    };
-    Some((r.0 as u64, r.1 as u64))
+    spec(name).and_then(|s| s.rule.integer_range())
 }
 
 /// Looks a parameter up by name.
@@ -276,17 +602,352 @@ pub fn spec(name: &str) -> Option<&'static ParamSpec> {
     PARAMS.iter().find(|s| s.name == name)
 }
 
+impl Rule {
+    /// The range `[lo, hi]` of an integer rule (a choice: `0..=n-1`).
+    pub fn integer_range(&self) -> Option<(u64, u64)> {
+        match *self {
+            Rule::Count { min, max } => Some((min, max)),
+            Rule::Choice(labels) => Some((0, labels.len() as u64 - 1)),
+            Rule::Real { .. } => None,
+        }
+    }
+
+    /// Which part of the rule `v` breaks, if any.
+    pub fn check(&self, v: f64) -> Option<Violation> {
+        match *self {
+            Rule::Real { min, max } => {
+                if !v.is_finite() {
+                    // "a finite number > 1" is one condition in its message
+                    return Some(match min {
+                        Bound::Exclusive(b) if b != 0.0 => Violation::TooSmall(min),
+                        _ => Violation::NotFinite,
+                    });
+                }
+                let positive_floor = matches!(min, Bound::Inclusive(b) if b > 0.0);
+                if positive_floor && v <= 0.0 {
+                    return Some(Violation::NotPositive);
+                }
+                match min {
+                    Bound::Exclusive(b) if b == 0.0 && v <= 0.0 => {
+                        return Some(Violation::NotPositive)
+                    }
+                    Bound::Exclusive(b) if v <= b => return Some(Violation::TooSmall(min)),
+                    Bound::Inclusive(b) if v < b => return Some(Violation::TooSmall(min)),
+                    _ => {}
+                }
+                match max {
+                    Bound::Exclusive(b) if v >= b => Some(Violation::TooLarge(max)),
+                    Bound::Inclusive(b) if v > b => Some(Violation::TooLarge(max)),
+                    _ => None,
+                }
+            }
+            Rule::Count { min, max } => {
+                let ok = v.is_finite() && v >= min as f64 && v <= max as f64;
+                (!ok).then_some(Violation::OutOfRange { min, max })
+            }
+            Rule::Choice(labels) => {
+                let ok = v >= 0.0 && v < labels.len() as f64;
+                (!ok).then_some(Violation::NotAChoice(labels))
+            }
+        }
+    }
+
+    /// The rule in words for a listing or a descriptor (`> 0`, `an integer from 1 to 10000`).
+    pub fn describe(&self, unit: &str) -> String {
+        let u = if unit == "1" {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        match *self {
+            Rule::Real { min, max } => {
+                let lo = match min {
+                    Bound::Unbounded => None,
+                    Bound::Inclusive(b) => Some(format!(">= {}{u}", Readable(b))),
+                    Bound::Exclusive(b) => Some(format!("> {}{u}", Readable(b))),
+                };
+                let hi = match max {
+                    Bound::Unbounded => None,
+                    Bound::Inclusive(b) => Some(format!("<= {}{u}", Readable(b))),
+                    Bound::Exclusive(b) => Some(format!("< {}{u}", Readable(b))),
+                };
+                match (lo, hi) {
+                    (None, None) => "finite".into(),
+                    (Some(l), None) => l,
+                    (None, Some(h)) => h,
+                    (Some(l), Some(h)) => format!("{l} and {h}"),
+                }
+            }
+            Rule::Count { min, max } => format!("an integer from {min} to {max}"),
+            Rule::Choice(labels) => labels
+                .iter()
+                .enumerate()
+                .map(|(i, l)| format!("{i} ({l})"))
+                .collect::<Vec<_>>()
+                .join(" or "),
+        }
+    }
+}
+
+/// A rule that ties several parameters together, checked on the whole set after every
+/// parameter's own rule.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SetRule {
+    /// `creep_coefficient·k/mass` (m/s²), the speed scale of `Γ = f k/(m V)`, must be between
+    /// 1e-100 and 1e100 or the conversion between V and Γ over- or underflows.
+    SpeedScale,
+    /// Eq. (53), linear terms: `p1 + ρΣ h1 > 0` (the equilibrium z = 0 is unique).
+    UniqueEquilibriumLinear,
+    /// Eq. (53), cubic terms: `p3 + ρΣ h3 > 0`.
+    UniqueEquilibriumCubic,
+    /// Eq. (55): `β² = (h1 Σ − ρ p1)/(Σ + 1) > 0` (a Hopf frequency exists).
+    HopfFrequency,
+    /// Eq. (57): `Γ0² > 0` (the pair crosses the imaginary axis: a critical speed exists).
+    CriticalSpeed,
+    /// Hopf's condition (ii), eq. (14)/(59): `α'` finite and non-zero.
+    Transversality,
+}
+
+/// The whole-set rules, in the order they are checked.
+pub const SET_RULES: &[SetRule] = &[
+    SetRule::SpeedScale,
+    SetRule::UniqueEquilibriumLinear,
+    SetRule::UniqueEquilibriumCubic,
+    SetRule::HopfFrequency,
+    SetRule::CriticalSpeed,
+    SetRule::Transversality,
+];
+
+impl SetRule {
+    /// The parameters the rule involves; the first is named in a refusal unless the caller
+    /// changed another of them.
+    pub fn parameters(self) -> &'static [&'static str] {
+        match self {
+            SetRule::SpeedScale => &["mass", "creep_coefficient", "k"],
+            SetRule::UniqueEquilibriumLinear => &["p1", "rho", "sigma", "h1"],
+            SetRule::UniqueEquilibriumCubic => &["p3", "rho", "sigma", "h3"],
+            SetRule::HopfFrequency => &["h1", "sigma", "rho", "p1"],
+            SetRule::CriticalSpeed | SetRule::Transversality => &["a", "h1", "p1", "rho", "sigma"],
+        }
+    }
+
+    /// The quantity the rule bounds, if it is broken.
+    pub fn check(self, p: &WheelsetParams) -> Option<f64> {
+        match self {
+            SetRule::SpeedScale => {
+                let scale = p.creep_coefficient * p.k / p.mass;
+                (!(1e-100..=1e100).contains(&scale)).then_some(scale)
+            }
+            SetRule::UniqueEquilibriumLinear => {
+                let u1 = p.p1 + p.rho * p.sigma * p.h1;
+                (u1 <= 0.0).then_some(u1)
+            }
+            SetRule::UniqueEquilibriumCubic => {
+                let u3 = p.p3 + p.rho * p.sigma * p.h3;
+                (u3 <= 0.0).then_some(u3)
+            }
+            SetRule::HopfFrequency => {
+                let b2 = p.beta_squared();
+                (b2 <= 0.0).then_some(b2)
+            }
+            SetRule::CriticalSpeed => {
+                let g2 = p.gamma0_squared();
+                (g2.is_nan() || g2 <= 0.0).then_some(g2)
+            }
+            SetRule::Transversality => {
+                // with beta, Gamma0 > 0 the numerator of (59) is strictly negative, so this only
+                // fails through overflow or underflow
+                let ap = p.alpha_prime();
+                (!(ap.is_finite() && ap != 0.0)).then_some(ap)
+            }
+        }
+    }
+
+    /// The rule in words, with the quantity's value `q`.
+    pub fn explain(self, q: f64) -> String {
+        match self {
+            SetRule::SpeedScale => format!(
+                "creep_coefficient*k/mass = {q:.3e} m/s^2 must be between 1e-100 and 1e100 (the speed scale of Gamma = f k/(m V))"
+            ),
+            SetRule::UniqueEquilibriumLinear => format!(
+                "p1 + rho*sigma*h1 = {q:.6e} must be > 0 (eq. 53: the equilibrium z = 0 must be unique)"
+            ),
+            SetRule::UniqueEquilibriumCubic => format!(
+                "p3 + rho*sigma*h3 = {q:.6e} must be > 0 (eq. 53: the equilibrium z = 0 must be unique)"
+            ),
+            SetRule::HopfFrequency => format!(
+                "beta^2 = (h1*sigma - rho*p1)/(sigma + 1) = {q:.6e} must be > 0 (eq. 55: no Hopf frequency)"
+            ),
+            SetRule::CriticalSpeed => format!(
+                "Gamma0^2 = {q:.6e} must be > 0 (eq. 57: no Hopf point, the pair never crosses the imaginary axis)"
+            ),
+            SetRule::Transversality => format!(
+                "alpha' = {q:e}: Hopf's condition (ii), eq. (14), requires a finite non-zero crossing speed"
+            ),
+        }
+    }
+
+    /// A short name of the rule (its equation).
+    pub fn tag(self) -> &'static str {
+        match self {
+            SetRule::SpeedScale => "speed scale",
+            SetRule::UniqueEquilibriumLinear | SetRule::UniqueEquilibriumCubic => "eq. 53",
+            SetRule::HopfFrequency => "eq. 55",
+            SetRule::CriticalSpeed => "eq. 57",
+            SetRule::Transversality => "eq. 59",
+        }
+    }
+
+    /// The tags of the whole-set rules that involve `name`, without repeats.
+    pub fn tags_of(name: &str) -> Vec<&'static str> {
+        let mut tags: Vec<&'static str> = Vec::new();
+        for r in SET_RULES.iter().filter(|r| r.parameters().contains(&name)) {
+            if !tags.contains(&r.tag()) {
+                tags.push(r.tag());
+            }
+        }
+        tags
+    }
+
+    /// The rule in words without values (for descriptors and the README).
+    pub fn summary(self) -> &'static str {
+        match self {
+            SetRule::SpeedScale => "1e-100 <= creep_coefficient*k/mass <= 1e100",
+            SetRule::UniqueEquilibriumLinear => {
+                "p1 + rho*sigma*h1 > 0 (z = 0 is the only equilibrium)"
+            }
+            SetRule::UniqueEquilibriumCubic => {
+                "p3 + rho*sigma*h3 > 0 (z = 0 is the only equilibrium)"
+            }
+            SetRule::HopfFrequency => {
+                "beta^2 = (h1*sigma - rho*p1)/(sigma + 1) > 0 (a Hopf frequency)"
+            }
+            SetRule::CriticalSpeed => "Gamma0^2 > 0 (a critical speed)",
+            SetRule::Transversality => "alpha' finite and non-zero (Hopf condition ii)",
+        }
+    }
+}
+
+/// Which rule a value breaks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Violation {
+    /// NaN or ±inf where a finite number is required.
+    NotFinite,
+    /// Zero or negative where the value must be positive.
+    NotPositive,
+    /// Below (or, for an exclusive bound, at) the lower end.
+    TooSmall(Bound),
+    /// Above (or, for an exclusive bound, at) the upper end.
+    TooLarge(Bound),
+    /// A count outside its range.
+    OutOfRange {
+        /// Smallest allowed.
+        min: u64,
+        /// Largest allowed.
+        max: u64,
+    },
+    /// Not the code of a choice (labels in code order).
+    NotAChoice(&'static [&'static str]),
+    /// A whole-set rule, with the value of the quantity it bounds.
+    WholeSet {
+        /// The rule.
+        rule: SetRule,
+        /// Its quantity (e.g. `p1 + ρΣh1`).
+        quantity: f64,
+    },
+}
+
+/// A parameter refused by validation: which one, its value, and the violated rule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamError {
+    /// Name of the parameter (as in YAML, `-p` and ROS). For a whole-set rule, the parameter the
+    /// caller changed if it changed one the rule involves, else the rule's first.
+    pub parameter: &'static str,
+    /// The offending value.
+    pub value: f64,
+    /// The rule it violates.
+    pub rule: Violation,
+}
+
+impl fmt::Display for Violation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // without the parameter: no unit, no reason
+        f.write_str(&describe_violation(self, "1", ""))
+    }
+}
+
+fn describe_violation(v: &Violation, unit: &str, why: &str) -> String {
+    let u = if unit == "1" {
+        String::new()
+    } else {
+        format!(" {unit}")
+    };
+    let why = if why.is_empty() {
+        String::new()
+    } else {
+        format!(" ({why})")
+    };
+    match *v {
+        Violation::NotFinite => "must be a finite number".into(),
+        Violation::NotPositive => "must be positive".into(),
+        Violation::TooSmall(Bound::Inclusive(b)) => format!("must be >= {}{u}{why}", Readable(b)),
+        Violation::TooSmall(b) => format!(
+            "must be a finite number > {}{u}{why}",
+            Readable(bound_value(b))
+        ),
+        Violation::TooLarge(Bound::Inclusive(b)) => {
+            format!("must be at most {}{u}{why}", Readable(b))
+        }
+        Violation::TooLarge(b) => format!("must be < {}{u}{why}", Readable(bound_value(b))),
+        Violation::OutOfRange { min, max } => format!("must be between {min} and {max}"),
+        Violation::NotAChoice(labels) => {
+            labels
+                .iter()
+                .enumerate()
+                .fold(String::from("must be "), |acc, (i, l)| {
+                    let sep = if i == 0 { "" } else { " or " };
+                    acc + &format!("{sep}{i} ({l})")
+                })
+        }
+        Violation::WholeSet { rule, quantity } => rule.explain(quantity),
+    }
+}
+
+fn bound_value(b: Bound) -> f64 {
+    match b {
+        Bound::Inclusive(v) | Bound::Exclusive(v) => v,
+        Bound::Unbounded => f64::NAN,
+    }
+}
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let (unit, why) = spec(self.parameter).map_or(("1", ""), |s| (s.unit, s.why));
+        write!(
+            f,
+            "invalid parameter `{}` = {}: {}",
+            self.parameter,
+            Readable(self.value),
+            describe_violation(&self.rule, unit, why)
+        )
+    }
+}
+
+impl std::error::Error for ParamError {}
+
 /// A value that could not be stored under a name.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SetError {
     /// No parameter of that name.
     Unknown(String),
-    /// An integer parameter got a value that is not a non-negative whole number.
+    /// An integer parameter got a value that is not a whole number.
     NotAnInteger(String, f64),
+    /// A whole number a count or choice cannot hold (negative, or not a choice's code).
+    Invalid(ParamError),
 }
 
-impl std::fmt::Display for SetError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+impl fmt::Display for SetError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             SetError::Unknown(n) => {
                 write!(f, "unknown parameter `{n}` (known: ")?;
@@ -298,212 +959,186 @@ impl std::fmt::Display for SetError {
             SetError::NotAnInteger(n, v) => {
                 write!(f, "parameter `{n}` = {v}: must be a non-negative integer")
             }
+            SetError::Invalid(e) => write!(f, "{e}"),
         }
     }
 }
 
 impl std::error::Error for SetError {}
 
-fn as_count(name: &str, v: f64) -> Result<usize, SetError> {
-    if v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v <= 1e15 {
-        Ok(v as usize)
+impl ParamSpec {
+    /// The value of this parameter in `c` (counts and codes as `f64`).
+    pub fn get(&self, c: &Config) -> f64 {
+        match self.slot {
+            Slot::Real(get, _) => get(c),
+            Slot::Count(get, _) | Slot::Choice(get, _) => get(c) as f64,
+        }
+    }
+
+    /// The default value.
+    pub fn default_value(&self) -> f64 {
+        self.get(&Config::default())
+    }
+
+    /// Stores `v` in `c`; only what the field can hold is checked here.
+    pub fn set(&self, c: &mut Config, v: f64) -> Result<(), SetError> {
+        let invalid = |rule| {
+            SetError::Invalid(ParamError {
+                parameter: self.name,
+                value: v,
+                rule,
+            })
+        };
+        match self.slot {
+            Slot::Real(_, slot) => *slot(c) = v,
+            Slot::Count(_, slot) => {
+                let n = whole(self.name, v)?;
+                *slot(c) = usize::try_from(n)
+                    .map_err(|_| invalid(self.rule.check(v).unwrap_or(Violation::NotFinite)))?;
+            }
+            Slot::Choice(_, set) => {
+                let n = whole(self.name, v)?;
+                let ok = usize::try_from(n).is_ok_and(|n| set(c, n));
+                if !ok {
+                    return Err(invalid(self.rule.check(v).unwrap_or(Violation::NotFinite)));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The parameter's own rule on the value in `c`.
+    pub fn check(&self, c: &Config) -> Result<(), ParamError> {
+        let v = self.get(c);
+        match self.rule.check(v) {
+            None => Ok(()),
+            Some(rule) => Err(ParamError {
+                parameter: self.name,
+                value: v,
+                rule,
+            }),
+        }
+    }
+}
+
+/// A whole number, or why not (counts hold up to 1e15).
+fn whole(name: &str, v: f64) -> Result<i64, SetError> {
+    if v.is_finite() && v.fract() == 0.0 && v.abs() <= 1e15 {
+        Ok(v as i64)
     } else {
         Err(SetError::NotAnInteger(name.to_string(), v))
+    }
+}
+
+/// The whole-set rules on `p`; `changed` names the parameters the caller changed (blamed first).
+fn check_set_rules(p: &WheelsetParams, changed: &[&str]) -> Result<(), ParamError> {
+    for &rule in SET_RULES {
+        if let Some(quantity) = rule.check(p) {
+            let involved = rule.parameters();
+            let parameter = changed
+                .iter()
+                .find_map(|c| involved.iter().find(|i| *i == c))
+                .copied()
+                .unwrap_or(involved[0]);
+            let value = spec(parameter).map_or(f64::NAN, |s| {
+                s.get(&Config {
+                    wheelset: *p,
+                    branch: BranchSettings::default(),
+                })
+            });
+            return Err(ParamError {
+                parameter,
+                value,
+                rule: Violation::WholeSet { rule, quantity },
+            });
+        }
+    }
+    Ok(())
+}
+
+impl WheelsetParams {
+    /// Checks every rule a parameter set must obey for the analysis to make sense: each
+    /// wheelset parameter's own rule ([`PARAMS`]), then the whole-set rules ([`SET_RULES`]); the
+    /// first violated rule is returned, naming the parameter and the condition.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.validate_change(&[])
+    }
+
+    /// As [`WheelsetParams::validate`], naming in a whole-set refusal the parameter of
+    /// `changed` (the ones the caller set) that the rule involves, if there is one.
+    pub fn validate_change(&self, changed: &[&str]) -> Result<(), ParamError> {
+        let c = Config {
+            wheelset: *self,
+            branch: BranchSettings::default(),
+        };
+        for p in PARAMS.iter().filter(|p| p.group == Group::Wheelset) {
+            p.check(&c)?;
+        }
+        check_set_rules(self, changed)
     }
 }
 
 impl Config {
     /// The value of a parameter by name (counts as `f64`), or `None` for an unknown name.
     pub fn get(&self, name: &str) -> Option<f64> {
-        let w = &self.wheelset;
-        let b = &self.branch;
-        Some(match name {
-            "a" => w.a,
-            "h1" => w.h1,
-            "h3" => w.h3,
-            "p1" => w.p1,
-            "p3" => w.p3,
-            "rho" => w.rho,
-            "sigma" => w.sigma,
-            "k" => w.k,
-            "mass" => w.mass,
-            "creep_coefficient" => w.creep_coefficient,
-            "semi_gauge" => w.semi_gauge,
-            "wheel_radius" => w.wheel_radius,
-            "axle_load" => w.axle_load,
-            "epsilon_max" => b.epsilon_max,
-            "epsilon_points" => b.epsilon_points as f64,
-            "weber_tolerance" => b.weber_tolerance,
-            "weber_max_iterations" => b.weber_max_iterations as f64,
-            "steps_per_period" => b.steps_per_period as f64,
-            "simulation_speed" => b.simulation_speed,
-            "simulation_duration" => b.simulation_duration,
-            "simulation_samples" => b.simulation_samples as f64,
-            "simulation_initial_z" => b.simulation_initial_z,
-            "max_speed_ratio" => b.max_speed_ratio,
-            "max_lateral_amplitude" => b.max_lateral_amplitude,
-            "continuation_steps_per_period" => b.continuation_steps_per_period as f64,
-            "continuation_step" => b.continuation_step,
-            "continuation_max_points" => b.continuation_max_points as f64,
-            "branch_method" => b.branch_method as f64,
-            "weber_acceleration" => b.weber_acceleration as f64,
-            _ => return None,
-        })
+        spec(name).map(|s| s.get(self))
     }
 
-    /// Stores one value by name. Only the type is checked here; [`Config::validate`] checks the
+    /// Stores one value by name. Only what the field can hold is checked here (a count or a
+    /// code must be a whole number the field can store); [`Config::validate`] checks the
     /// whole set.
     pub fn set(&mut self, name: &str, v: f64) -> Result<(), SetError> {
-        let w = &mut self.wheelset;
-        let b = &mut self.branch;
-        match name {
-            "a" => w.a = v,
-            "h1" => w.h1 = v,
-            "h3" => w.h3 = v,
-            "p1" => w.p1 = v,
-            "p3" => w.p3 = v,
-            "rho" => w.rho = v,
-            "sigma" => w.sigma = v,
-            "k" => w.k = v,
-            "mass" => w.mass = v,
-            "creep_coefficient" => w.creep_coefficient = v,
-            "semi_gauge" => w.semi_gauge = v,
-            "wheel_radius" => w.wheel_radius = v,
-            "axle_load" => w.axle_load = v,
-            "epsilon_max" => b.epsilon_max = v,
-            "epsilon_points" => b.epsilon_points = as_count(name, v)?,
-            "weber_tolerance" => b.weber_tolerance = v,
-            "weber_max_iterations" => b.weber_max_iterations = as_count(name, v)?,
-            "steps_per_period" => b.steps_per_period = as_count(name, v)?,
-            "simulation_speed" => b.simulation_speed = v,
-            "simulation_duration" => b.simulation_duration = v,
-            "simulation_samples" => b.simulation_samples = as_count(name, v)?,
-            "simulation_initial_z" => b.simulation_initial_z = v,
-            "max_speed_ratio" => b.max_speed_ratio = v,
-            "max_lateral_amplitude" => b.max_lateral_amplitude = v,
-            "continuation_steps_per_period" => b.continuation_steps_per_period = as_count(name, v)?,
-            "continuation_step" => b.continuation_step = v,
-            "continuation_max_points" => b.continuation_max_points = as_count(name, v)?,
-            "branch_method" => b.branch_method = as_count(name, v)?,
-            "weber_acceleration" => b.weber_acceleration = as_count(name, v)?,
-            _ => return Err(SetError::Unknown(name.to_string())),
-        }
-        Ok(())
+        spec(name)
+            .ok_or_else(|| SetError::Unknown(name.to_string()))?
+            .set(self, v)
     }
 
-    /// Validates the whole set: the wheelset (see [`WheelsetParams::validate`]) and the settings.
+    /// Validates the whole set: every parameter's own rule in [`PARAMS`] order, then the
+    /// whole-set rules.
     pub fn validate(&self) -> Result<(), ParamError> {
-        self.wheelset.validate()?;
-        let b = &self.branch;
-        let finite_pos = |name: &'static str, v: f64| -> Result<(), ParamError> {
-            if !v.is_finite() {
-                Err(ParamError::new(name, v, "must be a finite number"))
-            } else if v <= 0.0 {
-                Err(ParamError::new(name, v, "must be positive"))
-            } else {
-                Ok(())
-            }
-        };
-        let count = |name: &'static str, v: usize, lo: usize, hi: usize| {
-            if v < lo || v > hi {
-                Err(ParamError::new(
-                    name,
-                    v as f64,
-                    format!("must be between {lo} and {hi}"),
-                ))
-            } else {
-                Ok(())
-            }
-        };
-        finite_pos("epsilon_max", b.epsilon_max)?;
-        finite_pos("weber_tolerance", b.weber_tolerance)?;
-        finite_pos("simulation_speed", b.simulation_speed)?;
-        finite_pos("simulation_duration", b.simulation_duration)?;
-        finite_pos("max_lateral_amplitude", b.max_lateral_amplitude)?;
-        finite_pos("continuation_step", b.continuation_step)?;
-        if !(b.max_speed_ratio.is_finite() && b.max_speed_ratio > 1.0) {
-            return Err(ParamError::new(
-                "max_speed_ratio",
-                b.max_speed_ratio,
-                "must be a finite number > 1 (it is V/V0 where continuation ends)",
-            ));
-        }
-        if b.continuation_step > 1.0 {
-            return Err(ParamError::new(
-                "continuation_step",
-                b.continuation_step,
-                "must be at most 1 (scaled units)",
-            ));
-        }
-        count(
-            "continuation_max_points",
-            b.continuation_max_points,
-            2,
-            100_000,
-        )?;
-        if b.branch_method > 1 {
-            return Err(ParamError::new(
-                "branch_method",
-                b.branch_method as f64,
-                "must be 0 (Weber) or 1 (continuation)",
-            ));
-        }
-        if b.weber_acceleration > 1 {
-            return Err(ParamError::new(
-                "weber_acceleration",
-                b.weber_acceleration as f64,
-                "must be 0 (chord iteration, the paper) or 1 (Newton)",
-            ));
-        }
-        if !b.simulation_initial_z.is_finite() {
-            return Err(ParamError::new(
-                "simulation_initial_z",
-                b.simulation_initial_z,
-                "must be a finite number",
-            ));
-        }
-        if b.weber_tolerance < 1e-15 {
-            return Err(ParamError::new(
-                "weber_tolerance",
-                b.weber_tolerance,
-                "must be >= 1e-15 (below double-precision round-off the iteration cannot meet it)",
-            ));
-        }
-        count(
-            "epsilon_points",
-            b.epsilon_points,
-            1,
-            limits::MAX_EPSILON_POINTS,
-        )?;
-        count(
-            "weber_max_iterations",
-            b.weber_max_iterations,
-            1,
-            limits::MAX_WEBER_ITERATIONS,
-        )?;
-        let (lo, hi) = limits::STEPS_PER_PERIOD;
-        count("steps_per_period", b.steps_per_period, lo, hi)?;
-        count(
-            "continuation_steps_per_period",
-            b.continuation_steps_per_period,
-            lo,
-            hi,
-        )?;
-        count(
-            "simulation_samples",
-            b.simulation_samples,
-            2,
-            limits::MAX_SAMPLES,
-        )?;
-        if b.simulation_duration > limits::MAX_SIMULATION_DURATION {
-            return Err(ParamError::new(
-                "simulation_duration",
-                b.simulation_duration,
-                format!("must be at most {} s", limits::MAX_SIMULATION_DURATION),
-            ));
-        }
-        Ok(())
+        self.validate_change(&[])
     }
+
+    /// As [`Config::validate`], naming in a whole-set refusal the parameter of `changed` (the
+    /// ones the caller set) that the rule involves, if there is one: `-p h3=0` is refused
+    /// naming `h3`, not `p3`.
+    pub fn validate_change(&self, changed: &[&str]) -> Result<(), ParamError> {
+        for p in PARAMS {
+            p.check(self)?;
+        }
+        check_set_rules(&self.wheelset, changed)
+    }
+}
+
+/// The README's parameter table, made from [`PARAMS`] (a test checks the README against it).
+pub fn markdown_table() -> String {
+    let mut s = String::from(
+        "| name | unit | ROS type | default | rule | meaning |\n|---|---|---|---|---|---|\n",
+    );
+    for p in PARAMS {
+        let kind = match p.kind {
+            ParamKind::Double => "double",
+            ParamKind::Integer => "integer",
+        };
+        let mut rule = p.rule.describe(p.unit);
+        let tags = SetRule::tags_of(p.name);
+        if !tags.is_empty() {
+            rule += &format!("; with {}", tags.join(", "));
+        }
+        s += &format!(
+            "| `{}` | {} | {kind} | {} | {} | {} |\n",
+            p.name,
+            p.unit,
+            Readable(p.default_value()),
+            rule.replace('|', "\\|"),
+            p.description.replace('|', "\\|")
+        );
+    }
+    s += "\nWhole-set rules (checked after every parameter's own rule):\n";
+    for r in SET_RULES {
+        s += &format!("- {}: {}\n", r.tag(), r.summary());
+    }
+    s
 }
 
 #[cfg(test)]
@@ -518,8 +1153,8 @@ mod tests {
             let Some((lo, hi)) = range else { continue };
             let with = |v: u64| {
                 let mut c = Config::default();
-                c.set(p.name, v as f64).unwrap();
-                c.validate()
+                c.set(p.name, v as f64).map_err(|e| e.to_string())?;
+                c.validate().map_err(|e| e.to_string())
             };
             assert!(with(lo).is_ok() && with(hi).is_ok(), "{}", p.name);
             assert!(with(hi + 1).is_err(), "{} above {hi}", p.name);
@@ -536,6 +1171,7 @@ mod tests {
             let v = c.get(s.name).expect(s.name);
             c.set(s.name, v).expect(s.name);
             assert_eq!(c.get(s.name), Some(v));
+            assert_eq!(s.default_value(), v);
         }
         assert!(c.get("nope").is_none());
         assert!(matches!(c.set("nope", 1.0), Err(SetError::Unknown(_))));
@@ -543,5 +1179,59 @@ mod tests {
             c.set("epsilon_points", 2.5),
             Err(SetError::NotAnInteger(..))
         ));
+        // every field is reached by exactly one name: setting one changes nothing else
+        for s in PARAMS {
+            let mut d = Config::default();
+            let v = if s.kind == ParamKind::Integer {
+                1.0
+            } else {
+                1234.5
+            };
+            d.set(s.name, v).unwrap();
+            for t in PARAMS.iter().filter(|t| t.name != s.name) {
+                assert_eq!(
+                    d.get(t.name),
+                    Config::default().get(t.name),
+                    "{} moved {}",
+                    s.name,
+                    t.name
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn choices_are_the_core_enums_by_code() {
+        let mut c = Config::default();
+        c.set("branch_method", 1.0).unwrap();
+        c.set("weber_acceleration", 1.0).unwrap();
+        assert_eq!(c.branch.branch_method, BranchMethod::Continuation);
+        assert_eq!(c.branch.weber_acceleration, WeberAcceleration::Newton);
+        let e = c.set("branch_method", 2.0).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "invalid parameter `branch_method` = 2: must be 0 (Weber) or 1 (continuation)"
+        );
+        assert_eq!(c.branch.branch_method, BranchMethod::Continuation);
+        // JSON keeps the integer codes
+        let j = serde_json::to_value(c.branch).unwrap();
+        assert_eq!(j["branch_method"], 1);
+        assert_eq!(j["weber_acceleration"], 1);
+        let back: BranchSettings = serde_json::from_value(j).unwrap();
+        assert_eq!(back, c.branch);
+    }
+
+    #[test]
+    fn whole_set_rules_blame_the_changed_parameter() {
+        let mut c = Config::default();
+        c.wheelset.h3 = -0.0;
+        assert_eq!(c.validate().unwrap_err().parameter, "p3");
+        let e = c.validate_change(&["h3"]).unwrap_err();
+        assert_eq!(e.parameter, "h3");
+        assert!(e
+            .to_string()
+            .starts_with("invalid parameter `h3` = -0: p3 + rho*sigma*h3"));
+        // a changed parameter the broken rule does not involve is not blamed
+        assert_eq!(c.validate_change(&["mass"]).unwrap_err().parameter, "p3");
     }
 }

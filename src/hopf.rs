@@ -98,14 +98,7 @@ pub struct ClosedForms {
 
 /// (59) alone, for validation.
 pub fn alpha_prime_closed_form(p: &WheelsetParams) -> f64 {
-    let (a, h1, p1, rho, s) = (p.a, p.h1, p.p1, p.rho, p.sigma);
-    let b2 = p.beta_squared();
-    let g2 = p.gamma0_squared();
-    let bracket = -h1
-        + (h1 + rho * p1) / (s + 1.0)
-        + a * (p1 + s * rho * h1) * (s + 1.0) / (h1 * s - rho * p1);
-    -b2 * g2 * s * (s + 1.0) * (rho * rho + 1.0)
-        / (b2 * g2 * (s + 1.0) * (s + 1.0) + bracket * bracket)
+    p.alpha_prime()
 }
 
 impl ClosedForms {
@@ -196,7 +189,7 @@ impl ClosedForms {
 #[derive(Debug, Clone, PartialEq)]
 pub enum HopfError {
     /// The parameters failed validation.
-    Invalid(crate::model::ParamError),
+    Invalid(crate::config::ParamError),
     /// The numeric search found no crossing of the imaginary axis.
     NoCrossing(String),
     /// The Newton refinement of the crossing did not converge.

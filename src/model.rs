@@ -128,112 +128,18 @@ impl WheelsetParams {
             - (a * rho * s * (s + 1.0) + h1 + p1 * rho) / (s * (s + 1.0) * (rho * rho + 1.0))
     }
 
-    /// Checks every rule a parameter set must obey for the analysis to make sense; the first
-    /// violated rule is returned, naming the parameter and the condition.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        let fields: [(&'static str, f64); 13] = [
-            ("a", self.a),
-            ("h1", self.h1),
-            ("h3", self.h3),
-            ("p1", self.p1),
-            ("p3", self.p3),
-            ("rho", self.rho),
-            ("sigma", self.sigma),
-            ("k", self.k),
-            ("mass", self.mass),
-            ("creep_coefficient", self.creep_coefficient),
-            ("semi_gauge", self.semi_gauge),
-            ("wheel_radius", self.wheel_radius),
-            ("axle_load", self.axle_load),
-        ];
-        for (name, v) in fields {
-            if !v.is_finite() {
-                return Err(ParamError::new(name, v, "must be a finite number"));
-            }
-        }
-        for (name, v) in [
-            ("mass", self.mass),
-            ("creep_coefficient", self.creep_coefficient),
-            ("semi_gauge", self.semi_gauge),
-            ("wheel_radius", self.wheel_radius),
-            ("axle_load", self.axle_load),
-            ("a", self.a),
-            ("h1", self.h1),
-            ("sigma", self.sigma),
-            ("k", self.k),
-        ] {
-            if v <= 0.0 {
-                return Err(ParamError::new(name, v, "must be positive"));
-            }
-        }
-        // the speed scale Γ·V = f k/m (m/s²) must be an ordinary number, or V ↔ Γ over- or
-        // underflows (a mass of 1e305 kg gave V0 = 0)
-        let scale = self.creep_coefficient * self.k / self.mass;
-        if !(1e-100..=1e100).contains(&scale) {
-            return Err(ParamError::new(
-                "mass",
-                self.mass,
-                format!(
-                    "creep_coefficient*k/mass = {scale:.3e} m/s^2 must be between 1e-100 and 1e100 (the speed scale of Gamma = f k/(m V))"
-                ),
-            ));
-        }
-        if self.rho < 0.0 {
-            return Err(ParamError::new(
-                "rho",
-                self.rho,
-                "must be >= 0 (spin/lateral creep ratio f23/(f b))",
-            ));
-        }
-        let u1 = self.p1 + self.rho * self.sigma * self.h1;
-        if u1 <= 0.0 {
-            return Err(ParamError::new(
-                "p1",
-                self.p1,
-                format!(
-                    "p1 + rho*sigma*h1 = {u1:.6e} must be > 0 (eq. 53: the equilibrium z = 0 must be unique)"
-                ),
-            ));
-        }
-        let u3 = self.p3 + self.rho * self.sigma * self.h3;
-        if u3 <= 0.0 {
-            return Err(ParamError::new(
-                "p3",
-                self.p3,
-                format!(
-                    "p3 + rho*sigma*h3 = {u3:.6e} must be > 0 (eq. 53: the equilibrium z = 0 must be unique)"
-                ),
-            ));
-        }
+    /// `α'` of eq. (59), the crossing speed of the critical pair, in closed form (s; requires
+    /// `β², Γ0² > 0`). Validation (the transversality rule of the parameter table) needs it finite
+    /// and non-zero.
+    pub fn alpha_prime(&self) -> f64 {
+        let (a, h1, p1, rho, s) = (self.a, self.h1, self.p1, self.rho, self.sigma);
         let b2 = self.beta_squared();
-        if b2 <= 0.0 {
-            return Err(ParamError::new(
-                "h1",
-                self.h1,
-                format!(
-                    "beta^2 = (h1*sigma - rho*p1)/(sigma + 1) = {b2:.6e} must be > 0 (eq. 55: no Hopf frequency)"
-                ),
-            ));
-        }
         let g2 = self.gamma0_squared();
-        if g2.is_nan() || g2 <= 0.0 {
-            return Err(ParamError::new(
-                "a",
-                self.a,
-                format!("Gamma0^2 = {g2:.6e} must be > 0 (eq. 57: no Hopf point, the pair never crosses the imaginary axis)"),
-            ));
-        }
-        // Hopf condition (ii), eq. (14)/(59): alpha' != 0. With beta, Gamma0 > 0 the numerator of
-        // (59) is strictly negative, so this only fails through overflow or underflow.
-        let ap = crate::hopf::alpha_prime_closed_form(self);
-        if !(ap.is_finite() && ap != 0.0) {
-            return Err(ParamError::new(
-                "a",
-                self.a,
-                format!("alpha' = {ap:e}: Hopf's condition (ii), eq. (14), requires a finite non-zero crossing speed"),
-            ));
-        }
-        Ok(())
+        let bracket = -h1
+            + (h1 + rho * p1) / (s + 1.0)
+            + a * (p1 + s * rho * h1) * (s + 1.0) / (h1 * s - rho * p1);
+        -b2 * g2 * s * (s + 1.0) * (rho * rho + 1.0)
+            / (b2 * g2 * (s + 1.0) * (s + 1.0) + bracket * bracket)
     }
 
     /// Right-hand side `g(x, Γ)` of eq. (49) as a first-order system in physical time (s⁻¹ per
@@ -286,40 +192,6 @@ impl WheelsetParams {
     }
 }
 
-/// A parameter refused by validation: which one, its value, and the violated rule.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ParamError {
-    /// Name of the parameter (as in YAML, `-p` and ROS).
-    pub parameter: String,
-    /// The offending value.
-    pub value: f64,
-    /// The rule it violates, in words, with the paper's equation number where there is one.
-    pub rule: String,
-}
-
-impl ParamError {
-    /// A refusal of `parameter = value` because of `rule`.
-    pub fn new(parameter: impl Into<String>, value: f64, rule: impl Into<String>) -> Self {
-        Self {
-            parameter: parameter.into(),
-            value,
-            rule: rule.into(),
-        }
-    }
-}
-
-impl fmt::Display for ParamError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "invalid parameter `{}` = {}: {}",
-            self.parameter,
-            Readable(self.value),
-            self.rule
-        )
-    }
-}
-
 /// A number for a message: plain digits for ordinary magnitudes (`1e-4 ≤ |v| < 1e15`, and 0,
 /// NaN, ±inf), exponent form where plain digits would be unreadable (`1e300` instead of 301
 /// digits). A precision (`{:.6}`) applies in both forms.
@@ -338,8 +210,6 @@ impl fmt::Display for Readable {
         }
     }
 }
-
-impl std::error::Error for ParamError {}
 
 #[cfg(test)]
 mod tests {

@@ -9,7 +9,7 @@
 //! and applying typed values to a [`Config`]. Pure parsing: no file system access here beyond
 //! [`load_file`], no ROS.
 
-use crate::config::{spec, Config, ParamKind};
+use crate::config::{spec, Config, ParamError, ParamKind, SetError};
 use std::fmt;
 use yaml_rust2::{Yaml, YamlLoader};
 
@@ -114,6 +114,8 @@ pub enum ParamsFileError {
     },
     /// A name that is not a parameter of this node.
     Unknown(String),
+    /// A whole number a count or an algorithm choice cannot hold (negative, not a code).
+    Invalid(ParamError),
 }
 
 impl fmt::Display for ParamsFileError {
@@ -131,9 +133,8 @@ impl fmt::Display for ParamsFileError {
                 "parameter `{name}` has type {expected}, got {} value {got}",
                 got.type_name()
             ),
-            ParamsFileError::Unknown(n) => {
-                write!(f, "{}", crate::config::SetError::Unknown(n.clone()))
-            }
+            ParamsFileError::Unknown(n) => write!(f, "{}", SetError::Unknown(n.clone())),
+            ParamsFileError::Invalid(e) => write!(f, "{e}"),
         }
     }
 }
@@ -270,10 +271,13 @@ pub fn apply(config: &mut Config, name: &str, value: &ParamValue) -> Result<(), 
             })
         }
     };
-    config.set(name, v).map_err(|_| ParamsFileError::Type {
-        name: name.to_string(),
-        expected: "integer",
-        got: value.clone(),
+    config.set(name, v).map_err(|e| match e {
+        SetError::Invalid(e) => ParamsFileError::Invalid(e),
+        _ => ParamsFileError::Type {
+            name: name.to_string(),
+            expected: "integer",
+            got: value.clone(),
+        },
     })
 }
 

@@ -369,7 +369,9 @@ pub fn solve_epsilon_until(
                 f64::NAN,
             ));
         }
-        let (f, newton_m) = if settings.weber_acceleration == 1 {
+        let (f, newton_m) = if settings.weber_acceleration
+            == crate::config::WeberAcceleration::Newton
+        {
             let (f, j) =
                 residual_and_jacobian(params, e, gamma, &s, period, settings, &mats.p, stats)
                     .map_err(|er| fail(Failure::Integration(er.to_string()), it, rate, f64::NAN))?;
@@ -420,7 +422,7 @@ pub fn solve_epsilon_until(
         };
         // Newton from the far start (42) can overshoot out of the domain: cap the step at a
         // fifth of Γ0 in μ and of T0 in T (the chord method's steps are small by themselves)
-        let du = if settings.weber_acceleration == 1 {
+        let du = if settings.weber_acceleration == crate::config::WeberAcceleration::Newton {
             let big = (du[4].abs() * e2 / (0.2 * hopf.gamma0))
                 .max(du[5].abs() * e2 / (0.2 * hopf.period0));
             if big > 1.0 {
@@ -454,11 +456,12 @@ pub fn solve_epsilon_until(
             if growing {
                 rates_above_one += 1;
                 // Newton from the start (42) may grow for a few steps before it converges
-                let allowed = if settings.weber_acceleration == 1 {
-                    8
-                } else {
-                    3
-                };
+                let allowed =
+                    if settings.weber_acceleration == crate::config::WeberAcceleration::Newton {
+                        8
+                    } else {
+                        3
+                    };
                 if rates_above_one >= allowed {
                     return Err(fail(Failure::Diverged, it, r, res));
                 }

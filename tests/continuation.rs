@@ -287,7 +287,7 @@ fn the_fast_default_branch_agrees_with_a_tight_run_to_its_stated_accuracy() {
         let mut tight = c;
         tight.branch.steps_per_period = 800;
         // Newton on (44): the chord iteration from M alone does not reach ε ≈ 0.4 cold
-        tight.branch.weber_acceleration = 1;
+        tight.branch.weber_acceleration = hopf_wheelset::config::WeberAcceleration::Newton;
         let mats = weber::weber_matrices(&c.wheelset, &h).unwrap();
         let (mut worst_far, mut worst_near, mut worst_gamma, mut worst_close) =
             (0.0f64, 0.0f64, 0.0f64, 0.0f64);

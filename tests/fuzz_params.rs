@@ -82,7 +82,7 @@ proptest! {
         }
         match c.validate() {
             Err(e) => {
-                prop_assert!(!e.parameter.is_empty() && !e.rule.is_empty());
+                prop_assert!(!e.parameter.is_empty() && !e.rule.to_string().is_empty());
                 prop_assert!(analyse(&c.wheelset).is_err());
             }
             Ok(()) => {

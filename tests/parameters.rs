@@ -530,3 +530,20 @@ fn a_ros2_param_dump_of_the_node_is_a_cli_parameter_file() {
     assert!(err.contains("use_sim_tme"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_readme_parameter_table_is_the_parameter_table() {
+    // the README's table is made from config::PARAMS: every row, in order, with unit, ROS type,
+    // default, rule and meaning (regenerate it with config::markdown_table())
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    let table = hopf_wheelset::config::markdown_table();
+    assert!(
+        readme.contains(&table),
+        "README.md's parameter table differs from config::PARAMS; it should read:\n{table}"
+    );
+    assert_eq!(
+        table.lines().take_while(|l| l.starts_with("|")).count(),
+        PARAMS.len() + 2
+    );
+}

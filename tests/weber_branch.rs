@@ -264,7 +264,7 @@ fn newton_acceleration_extends_the_converged_range_and_finds_the_same_orbits() {
     let m = weber::weber_matrices(&p, &h).unwrap();
     let chord = BranchSettings::default();
     let newton = BranchSettings {
-        weber_acceleration: 1,
+        weber_acceleration: hopf_wheelset::config::WeberAcceleration::Newton,
         ..BranchSettings::default()
     };
     let mut st = Stats::default();

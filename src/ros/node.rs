@@ -242,13 +242,15 @@ async fn run(
         )
         .map_err(|e| format!("service get_orbit: {e:?}"))?;
     let fq_name = node.fully_qualified_name();
-    let param_servers = param_services::create(&mut node, &fq_name)?;
+    let param_servers = param_services::create(&mut node, &fq_name, service_qos())?;
     let node = Arc::new(node);
+    let warn = log.clone();
     param_services::spawn(
         param_servers,
         Arc::clone(&node),
         Arc::clone(&bridge),
-        log.clone(),
+        Arc::new(move |m: &str| warn.warn(m)),
+        &Drain(log.clone()),
     );
     log.info(&format!(
         "node {} on ROS_DOMAIN_ID {domain}: publishing {private}/{{hopf_point,branch,branch_point,time_series,continued_branch}}, serving {private}/get_orbit",
@@ -647,6 +649,36 @@ pub async fn receive_requests<Req, Resp>(
                 tokio::time::sleep(Duration::from_millis(100)).await;
             }
         }
+    }
+}
+
+/// The parameter services' way of serving ([`param_services::Serve`]): this node's request
+/// drain ([`receive_requests`]) into a queue, answered in arrival order by a task of its own.
+struct Drain(Log);
+
+impl param_services::Serve for Drain {
+    fn serve<Req, Resp>(
+        &self,
+        server: Server<Req, Resp>,
+        what: &'static str,
+        answer: impl Fn(Req) -> Resp + Send + 'static,
+    ) where
+        Req: ros2_client::Message + Send + Sync + 'static,
+        Resp: ros2_client::Message + Send + Sync + 'static,
+        Server<Req, Resp>: Send + Sync,
+    {
+        let server = Arc::new(server);
+        let (tx, mut rx) = mpsc::channel(REQUEST_QUEUE);
+        let log = self.0.clone();
+        tokio::spawn(receive_requests(Arc::clone(&server), tx, what, log.clone()));
+        tokio::spawn(async move {
+            while let Some((id, req)) = rx.recv().await {
+                let resp = answer(req);
+                if let Err(e) = server.async_send_response(id, resp).await {
+                    log.warn(&format!("{what}: sending the response failed: {e:?}"));
+                }
+            }
+        });
     }
 }
 

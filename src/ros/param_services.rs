@@ -8,14 +8,13 @@
 //! carry the unit, meaning and range of each parameter, and an atomic set is checked as a
 //! whole ([`Bridge::apply_all`]). Requests are taken out of the DDS reader the moment they arrive
 //! and answered in arrival order, as for `~/get_orbit` (RustDDS drops samples a reader leaves
-//! untaken, see [`receive_requests`]). Measured against 20 rclpy clients
+//! untaken, see `node::receive_requests`, provided through [`Serve`]). Measured against 20 rclpy clients
 //! calling `get_parameters` 30 times each at once: with the clients' default depth 10 about 1 %
 //! of calls go unanswered with these services and with ros2-client's alike (a client-side
 //! limit, docs/ros.md), with depth 100 none. Values still live in ros2-client's parameter store
 //! (the node's local `get_parameter` / `set_parameter`), which runs the [`Bridge`] validator and
 //! set action and publishes `/parameter_events`.
 
-use super::node::{receive_requests, service_qos, Log};
 use super::params::Bridge;
 use crate::config::{self, ParamKind};
 use crate::params_file::USE_SIM_TIME;
@@ -27,12 +26,29 @@ use ros2_client::rcl_interfaces::{
     SetParametersRequest, SetParametersResponse,
 };
 use ros2_client::ServiceTypeName;
-use ros2_client::{Message, Name, Node, Parameter, ParameterValue, Server, ServiceMapping};
+use ros2_client::{
+    Message, Name, Node, Parameter, ParameterValue, QosProfile, Server, ServiceMapping,
+};
 use std::sync::{Arc, Mutex, MutexGuard};
-use tokio::sync::mpsc;
 
-/// Requests waiting per service before its reader is no longer drained.
-const QUEUE: usize = 1024;
+/// How the node serves one service: takes its requests out of the DDS reader as they arrive
+/// and answers each with `answer`, in arrival order. The node provides it (its request drain),
+/// so that these services depend on nothing of the node but this.
+pub trait Serve {
+    /// Serves `server` (`what` names it in the log) with `answer`.
+    fn serve<Req, Resp>(
+        &self,
+        server: Server<Req, Resp>,
+        what: &'static str,
+        answer: impl Fn(Req) -> Resp + Send + 'static,
+    ) where
+        Req: Message + Send + Sync + 'static,
+        Resp: Message + Send + Sync + 'static,
+        Server<Req, Resp>: Send + Sync;
+}
+
+/// Told what to log as a warning (the node's `/rosout` and stderr).
+pub type Warn = Arc<dyn Fn(&str) + Send + Sync>;
 
 /// The six servers, created before the node is shared.
 pub struct ParamServers {
@@ -45,8 +61,8 @@ pub struct ParamServers {
 }
 
 /// Creates the six servers under the node's fully qualified name `fq_name` (`/ns/node`), with
-/// rmw_fastrtps' service mapping and the node's service QoS.
-pub fn create(node: &mut Node, fq_name: &str) -> Result<ParamServers, String> {
+/// rmw_fastrtps' service mapping and the node's service QoS `qos`.
+pub fn create(node: &mut Node, fq_name: &str, qos: QosProfile) -> Result<ParamServers, String> {
     macro_rules! server {
         ($name:literal, $ty:literal) => {{
             let name =
@@ -55,8 +71,8 @@ pub fn create(node: &mut Node, fq_name: &str) -> Result<ParamServers, String> {
                 ServiceMapping::Enhanced,
                 &name,
                 &ServiceTypeName::new("rcl_interfaces", $ty),
-                service_qos(),
-                service_qos(),
+                qos.clone(),
+                qos.clone(),
             )
             .map_err(|e| format!("service {}: {e:?}", $name))?
         }};
@@ -69,30 +85,6 @@ pub fn create(node: &mut Node, fq_name: &str) -> Result<ParamServers, String> {
         list: server!("list_parameters", "ListParameters"),
         describe: server!("describe_parameters", "DescribeParameters"),
     })
-}
-
-/// Serves `server`: one task drains its reader into a queue, another answers in arrival order.
-fn serve<Req, Resp>(
-    server: Server<Req, Resp>,
-    what: &'static str,
-    log: Log,
-    answer: impl Fn(Req) -> Resp + Send + 'static,
-) where
-    Req: Message + Send + Sync + 'static,
-    Resp: Message + Send + Sync + 'static,
-    Server<Req, Resp>: Send + Sync,
-{
-    let server = Arc::new(server);
-    let (tx, mut rx) = mpsc::channel(QUEUE);
-    tokio::spawn(receive_requests(Arc::clone(&server), tx, what, log.clone()));
-    tokio::spawn(async move {
-        while let Some((id, req)) = rx.recv().await {
-            let resp = answer(req);
-            if let Err(e) = server.async_send_response(id, resp).await {
-                log.warn(&format!("{what}: sending the response failed: {e:?}"));
-            }
-        }
-    });
 }
 
 /// The `ParameterType` code of a value.
@@ -178,15 +170,22 @@ fn lock(m: &Mutex<()>) -> MutexGuard<'_, ()> {
     m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
-/// Starts serving the six services of `servers` from `node`'s parameter store.
-pub fn spawn(servers: ParamServers, node: Arc<Node>, bridge: Arc<Bridge>, log: Log) {
+/// Starts serving the six services of `servers` from `node`'s parameter store, through `serve`;
+/// refused atomic sets are told to `warn`.
+pub fn spawn(
+    servers: ParamServers,
+    node: Arc<Node>,
+    bridge: Arc<Bridge>,
+    warn: Warn,
+    serve: &impl Serve,
+) {
     // One lock for every set and get: ros2-client's spinner answered one request at a time;
     // these services are tasks of their own, so without it two sets could interleave (the
     // bridge and the store each taking one of two values) and a get could see half of an
     // atomic set.
     let one_at_a_time = Arc::new(Mutex::new(()));
     let (n, m) = (Arc::clone(&node), Arc::clone(&one_at_a_time));
-    serve(servers.get, "get_parameters", log.clone(), move |req| {
+    serve.serve(servers.get, "get_parameters", move |req| {
         let _one = lock(&m);
         GetParametersResponse {
             values: req
@@ -201,11 +200,8 @@ pub fn spawn(servers: ParamServers, node: Arc<Node>, bridge: Arc<Bridge>, log: L
         }
     });
     let n = Arc::clone(&node);
-    serve(
-        servers.get_types,
-        "get_parameter_types",
-        log.clone(),
-        move |req| GetParameterTypesResponse {
+    serve.serve(servers.get_types, "get_parameter_types", move |req| {
+        GetParameterTypesResponse {
             values: req
                 .names
                 .iter()
@@ -214,10 +210,10 @@ pub fn spawn(servers: ParamServers, node: Arc<Node>, bridge: Arc<Bridge>, log: L
                         .map_or(raw::ParameterType::NOT_SET, |v| type_code(&v))
                 })
                 .collect(),
-        },
-    );
+        }
+    });
     let (n, m) = (Arc::clone(&node), Arc::clone(&one_at_a_time));
-    serve(servers.set, "set_parameters", log.clone(), move |req| {
+    serve.serve(servers.set, "set_parameters", move |req| {
         let _one = lock(&m);
         SetParametersResponse {
             results: req
@@ -239,16 +235,14 @@ pub fn spawn(servers: ParamServers, node: Arc<Node>, bridge: Arc<Bridge>, log: L
                 .collect(),
         }
     });
-    let (n, b, alog, m) = (
+    let (n, b, m) = (
         Arc::clone(&node),
         Arc::clone(&bridge),
-        log.clone(),
         Arc::clone(&one_at_a_time),
     );
-    serve(
+    serve.serve(
         servers.set_atomically,
         "set_parameters_atomically",
-        log.clone(),
         move |req| {
             let _one = lock(&m);
             // a name given twice: the last value wins (as in rclcpp), stored once
@@ -269,7 +263,7 @@ pub fn spawn(servers: ParamServers, node: Arc<Node>, bridge: Arc<Bridge>, log: L
                 Ok(())
             });
             if let Err(e) = &result {
-                alog.warn(&format!("atomic parameter change refused: {e}"));
+                warn(&format!("atomic parameter change refused: {e}"));
             }
             SetParametersAtomicallyResponse {
                 result: raw::SetParametersResult {
@@ -280,14 +274,14 @@ pub fn spawn(servers: ParamServers, node: Arc<Node>, bridge: Arc<Bridge>, log: L
         },
     );
     let n = Arc::clone(&node);
-    serve(servers.list, "list_parameters", log.clone(), move |req| {
+    serve.serve(servers.list, "list_parameters", move |req| {
         let mut names = n.list_parameters();
         names.sort();
         ListParametersResponse {
             result: list(&names, &req),
         }
     });
-    serve(servers.describe, "describe_parameters", log, move |req| {
+    serve.serve(servers.describe, "describe_parameters", move |req| {
         DescribeParametersResponse {
             values: req.names.iter().map(|name| descriptor(name)).collect(),
         }
