@@ -44,7 +44,7 @@ pub struct ClosedForms {
 
 /// (59) alone ([`WheelsetParams::alpha_prime_closed_form`]), for validation.
 pub fn alpha_prime_closed_form(p: &WheelsetParams) -> f64 {
-    p.alpha_prime_closed_form()
+    p.alpha_prime()
 }
 
 impl ClosedForms {

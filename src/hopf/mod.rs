@@ -73,7 +73,7 @@ pub fn serialize_complex4<S: Serializer>(z: &[C64; 4], s: S) -> Result<S::Ok, S:
 #[derive(Debug, Clone, PartialEq)]
 pub enum HopfError {
     /// The parameters failed validation.
-    Invalid(crate::model::ParamError),
+    Invalid(crate::config::ParamError),
     /// The numeric search found no crossing of the imaginary axis.
     NoCrossing(String),
     /// The Newton refinement of the crossing did not converge.
