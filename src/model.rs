@@ -12,10 +12,12 @@
 //! θ̈ + Γ Σ θ̇ + A Σ ρ θ − ρ Σ Γ ż = p(z),         p(z) = −p1 z − p3 z³
 //! ```
 
+pub mod field;
 pub mod force;
 pub mod laws;
 
-pub use force::{ForceLaw, FromParams, VectorField, WheelsetLaws};
+pub use field::{VectorField, WheelsetLaws};
+pub use force::{ForceLaw, FromParams};
 use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
 use std::fmt;

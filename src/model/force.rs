@@ -5,8 +5,9 @@
 //! Jacobian `∂f/∂x`, its derivative `∂f/∂Γ`, and its multilinear derivatives at the equilibrium
 //! `x = 0` (`Dᵏf(0)[u₁, …, u_k]`, `k ≥ 2`, the terms the Hopf normal form needs). Everything
 //! built on the model (the Hopf point, the first Lyapunov coefficient, the integrator, every
-//! periodic orbit) uses the sum only, so a new force is one new type implementing [`ForceLaw`]
-//! and [`FromParams`], appended to [`WheelsetLaws`], plus its parameters.
+//! periodic orbit) uses the sum only ([`super::VectorField`]), so a new force is one new type
+//! implementing [`ForceLaw`] and [`FromParams`], appended to [`super::WheelsetLaws`], plus its
+//! parameters.
 //!
 //! Units: each contribution is in the units of `ẋ` (s⁻¹ for `z`, s⁻² for `ż`, rad/s for `θ`,
 //! rad/s² for `θ̇`), with `z = y/b` nondimensional and time in seconds.
@@ -51,16 +52,6 @@ pub trait FromParams {
     fn from_params(p: &WheelsetParams) -> Self;
 }
 
-/// The laws of the wheelset, summed in this order (a tuple of laws is a law). The order is
-/// the one eq. (49) was evaluated in before the model was split into laws, so the vector field
-/// is the same to the last bit.
-pub type WheelsetLaws = (
-    super::laws::Kinematics,
-    super::laws::RailProfile,
-    super::laws::WheelProfile,
-    super::laws::Creep,
-);
-
 macro_rules! tuple_law {
     ($($t:ident . $i:tt),+) => {
         impl<$($t: ForceLaw),+> ForceLaw for ($($t,)+) {
@@ -101,67 +92,3 @@ tuple_law!(A.0, B.1, C.2);
 tuple_law!(A.0, B.1, C.2, D.3);
 tuple_law!(A.0, B.1, C.2, D.3, E.4);
 tuple_law!(A.0, B.1, C.2, D.3, E.4, F.5);
-
-/// The wheelset's vector field `f(x, Γ)`: the sum of its laws, with the derivatives everything
-/// downstream needs.
-#[derive(Debug, Clone, Copy)]
-pub struct VectorField<L = WheelsetLaws> {
-    /// The laws, summed.
-    pub laws: L,
-}
-
-impl VectorField<WheelsetLaws> {
-    /// The wheelset model of `p`.
-    #[inline]
-    pub fn new(p: &WheelsetParams) -> Self {
-        Self {
-            laws: WheelsetLaws::from_params(p),
-        }
-    }
-}
-
-impl<L: ForceLaw> VectorField<L> {
-    /// `f(x, Γ)` (units of `ẋ`).
-    #[inline]
-    pub fn rhs(&self, x: &State, gamma: f64) -> State {
-        let mut v = State::zeros();
-        self.laws.add_value(x, gamma, &mut v);
-        v
-    }
-
-    /// `∂f/∂x` at `(x, Γ)`.
-    #[inline]
-    pub fn jacobian(&self, x: &State, gamma: f64) -> Mat4 {
-        let mut j = Mat4::zeros();
-        self.laws.add_jacobian(x, gamma, &mut j);
-        j
-    }
-
-    /// `∂f/∂Γ` at `x` (s per s⁻¹ of Γ, i.e. units of `ẋ` times s).
-    #[inline]
-    pub fn d_gamma(&self, x: &State) -> State {
-        self.laws.d_gamma(x)
-    }
-
-    /// `A(Γ) = ∂f/∂x(0, Γ)`, the Jacobian at the equilibrium (eq. 51).
-    pub fn linear_matrix(&self, gamma: f64) -> Mat4 {
-        self.jacobian(&State::zeros(), gamma)
-    }
-
-    /// `A¹ = ∂A/∂Γ` at the equilibrium (eq. 52, dimensionless).
-    pub fn a1_matrix(&self) -> Mat4 {
-        let mut j = Mat4::zeros();
-        self.laws.add_d_gamma_jacobian_at_rest(&mut j);
-        j
-    }
-
-    /// `B(u, v) = D²f(0)[u, v]`.
-    pub fn second_at_rest(&self, u: &CVec4, v: &CVec4) -> CVec4 {
-        self.laws.multilinear_at_rest(&[u, v])
-    }
-
-    /// `C(u, v, w) = D³f(0)[u, v, w]`.
-    pub fn third_at_rest(&self, u: &CVec4, v: &CVec4, w: &CVec4) -> CVec4 {
-        self.laws.multilinear_at_rest(&[u, v, w])
-    }
-}

@@ -149,7 +149,7 @@ impl FromParams for WheelProfile {
 
 #[cfg(test)]
 mod tests {
-    use super::super::force::{VectorField, WheelsetLaws};
+    use super::super::field::{VectorField, WheelsetLaws};
     use super::*;
     use num_complex::Complex64 as C64;
 
