@@ -433,6 +433,30 @@ pub const PARAMS: &[ParamSpec] = &[
     wheelset!(semi_gauge, "m", POSITIVE, "", "semi-gauge b of the track"),
     wheelset!(wheel_radius, "m", POSITIVE, "", "rolling radius r"),
     wheelset!(axle_load, "N", POSITIVE, "", "total axle load W"),
+    wheelset!(
+        flange_stiffness,
+        "N/m",
+        Rule::Real {
+            min: Bound::Inclusive(0.0),
+            max: Bound::Unbounded
+        },
+        "0 means no flange",
+        "lateral flange contact stiffness (0 = no flange, the paper's model)"
+    ),
+    wheelset!(
+        flange_clearance,
+        "m",
+        POSITIVE,
+        "",
+        "flangeway clearance at the centred position"
+    ),
+    wheelset!(
+        flange_smoothing,
+        "m",
+        POSITIVE,
+        "",
+        "width of the C2 transition into full flange stiffness"
+    ),
     setting!(
         epsilon_max,
         "1",
@@ -706,6 +730,9 @@ pub enum SetRule {
     CriticalSpeed,
     /// Hopf's condition (ii), eq. (14)/(59): `α'` finite and non-zero.
     Transversality,
+    /// The flange's smoothing band lies inside its clearance: `flange_smoothing <
+    /// flange_clearance`.
+    FlangeSmoothing,
 }
 
 /// The whole-set rules, in the order they are checked.
@@ -716,6 +743,7 @@ pub const SET_RULES: &[SetRule] = &[
     SetRule::HopfFrequency,
     SetRule::CriticalSpeed,
     SetRule::Transversality,
+    SetRule::FlangeSmoothing,
 ];
 
 impl SetRule {
@@ -728,6 +756,7 @@ impl SetRule {
             SetRule::UniqueEquilibriumCubic => &["p3", "rho", "sigma", "h3"],
             SetRule::HopfFrequency => &["h1", "sigma", "rho", "p1"],
             SetRule::CriticalSpeed | SetRule::Transversality => &["a", "h1", "p1", "rho", "sigma"],
+            SetRule::FlangeSmoothing => &["flange_smoothing", "flange_clearance"],
         }
     }
 
@@ -760,6 +789,10 @@ impl SetRule {
                 let ap = p.alpha_prime();
                 (!(ap.is_finite() && ap != 0.0)).then_some(ap)
             }
+            SetRule::FlangeSmoothing => {
+                let r = p.flange_smoothing / p.flange_clearance;
+                (r >= 1.0).then_some(r)
+            }
         }
     }
 
@@ -784,6 +817,9 @@ impl SetRule {
             SetRule::Transversality => format!(
                 "alpha' = {q:e}: Hopf's condition (ii), eq. (14), requires a finite non-zero crossing speed"
             ),
+            SetRule::FlangeSmoothing => format!(
+                "flange_smoothing/flange_clearance = {q:.6}: the smoothing must be below the clearance"
+            ),
         }
     }
 
@@ -795,6 +831,7 @@ impl SetRule {
             SetRule::HopfFrequency => "eq. 55",
             SetRule::CriticalSpeed => "eq. 57",
             SetRule::Transversality => "eq. 59",
+            SetRule::FlangeSmoothing => "flange band",
         }
     }
 
@@ -824,6 +861,7 @@ impl SetRule {
             }
             SetRule::CriticalSpeed => "Gamma0^2 > 0 (a critical speed)",
             SetRule::Transversality => "alpha' finite and non-zero (Hopf condition ii)",
+            SetRule::FlangeSmoothing => "flange_smoothing < flange_clearance",
         }
     }
 }

@@ -2,7 +2,7 @@
 //! critical speeds (issue 11).
 //!
 //! Newton shooting with pseudo-arclength continuation in Γ, as in [`crate::continuation`], on
-//! the flanged vector field ([`crate::flange::FlangedWheelset`]) and on a step mesh that
+//! the wheelset's vector field with its flange law ([`crate::model::flange::Flange`]) and on a step mesh that
 //! resolves the contact ([`crate::mesh`]): the mesh is built from the last accepted orbit and
 //! fixed during each Newton solve. Unknowns, scaled: `u = (s/σ, T/T0, Γ/Γ0)` with `σ` the
 //! clearance `d` (so that the approach to the flange and the run along it weigh alike in the
@@ -26,10 +26,13 @@
 //! fold below it); between the two the wheelset is bistable.
 
 use crate::config::BranchSettings;
-use crate::flange::{Flange, FlangedWheelset};
 use crate::hopf::HopfPoint;
 use crate::mesh::{self, Mesh, MeshSpec};
+use crate::model::flange::Flange;
+use crate::model::FromParams;
+
 use crate::model::{Mat4, State, WheelsetParams};
+use crate::ode::Wheelset;
 use crate::ode::{OdeError, Stats, System};
 use crate::orbit::{floquet_multipliers, Extrema};
 use nalgebra::{SMatrix, SVector};
@@ -185,6 +188,18 @@ pub enum SpecialKind {
     Torus,
 }
 
+impl SpecialKind {
+    /// The JSON name (`fold`, `branch_point`, `period_doubling`, `torus`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Fold => "fold",
+            Self::BranchPoint => "branch_point",
+            Self::PeriodDoubling => "period_doubling",
+            Self::Torus => "torus",
+        }
+    }
+}
+
 /// A special point located on the branch.
 #[derive(Debug, Clone, Serialize)]
 pub struct LocatedPoint {
@@ -279,13 +294,10 @@ struct Constraint {
 }
 
 impl<'a> Problem<'a> {
-    /// The problem for `params` with `flange` and `base` steps per period away from the flange.
-    pub fn new(
-        params: &'a WheelsetParams,
-        hopf: &'a HopfPoint,
-        flange: Flange,
-        base: usize,
-    ) -> Self {
+    /// The problem for `params` (with its flange) and `base` steps per period away from the
+    /// flange.
+    pub fn new(params: &'a WheelsetParams, hopf: &'a HopfPoint, base: usize) -> Self {
+        let flange = Flange::from_params(params);
         Self {
             params,
             hopf,
@@ -295,10 +307,9 @@ impl<'a> Problem<'a> {
         }
     }
 
-    fn sys(&self, gamma: f64) -> FlangedWheelset<'a> {
-        FlangedWheelset {
+    fn sys(&self, gamma: f64) -> Wheelset<'a> {
+        Wheelset {
             params: self.params,
-            flange: self.flange,
             gamma,
         }
     }
@@ -500,24 +511,69 @@ impl<'a> Problem<'a> {
         self.make_point(&v, ev, t, it, res, &mesh, stats)
     }
 
-    /// The branch from the Hopf point to `settings.max_speed_ratio` (or its reciprocal), with
-    /// every special point located.
-    pub fn branch(&self, settings: &BranchSettings) -> Result<FlangeBranch, FlangeBranchError> {
-        let mut stats = Stats::default();
+    /// The two starting orbits at a fifth and two fifths of the clearance (or ε = 0.02, 0.04
+    /// without a flange), solved at fixed ε from the first Lyapunov coefficient's guess.
+    fn start(&self, stats: &mut Stats) -> Result<(FlangePoint, FlangePoint), FlangeBranchError> {
         let h = self.hopf;
-        // two starting orbits at a fifth and two fifths of the clearance (or ε = 0.02, 0.04)
         let eps1 = if self.flange.is_none() {
             0.02
         } else {
             (0.2 * self.flange.d / h.lateral_amplitude_per_epsilon).min(0.02)
         };
-        let a = self.at_epsilon(eps1, None, &mut stats)?;
+        let a = self.at_epsilon(eps1, None, stats)?;
         let g2 = {
             let (s, t, g) = self.split(&a.u);
-            let (_, t0, g0) = (0, h.period0, h.gamma0);
+            let (t0, g0) = (h.period0, h.gamma0);
             self.to_u(&(s * 2.0), t0 + (t - t0) * 4.0, g0 + (g - g0) * 4.0)
         };
-        let b = self.at_epsilon(2.0 * eps1, Some(&g2), &mut stats)?;
+        let b = self.at_epsilon(2.0 * eps1, Some(&g2), stats)?;
+        Ok((a, b))
+    }
+
+    /// Every special point between consecutive `points`, located.
+    fn locate_all(
+        &self,
+        points: &[FlangePoint],
+        stats: &mut Stats,
+    ) -> Result<Vec<LocatedPoint>, FlangeBranchError> {
+        let mut special = Vec::new();
+        for i in 1..points.len() {
+            let (pa, pb) = (&points[i - 1], &points[i]);
+            let (ta, tb) = (pa.tests(), pb.tests());
+            let fold = ta[0].signum() != tb[0].signum();
+            let kinds = [
+                (fold, SpecialKind::Fold, 0),
+                (
+                    !fold && ta[1].signum() != tb[1].signum(),
+                    SpecialKind::BranchPoint,
+                    1,
+                ),
+                (
+                    ta[2].signum() != tb[2].signum(),
+                    SpecialKind::PeriodDoubling,
+                    2,
+                ),
+                (
+                    ta[3].is_finite() && tb[3].is_finite() && ta[3].signum() != tb[3].signum(),
+                    SpecialKind::Torus,
+                    3,
+                ),
+            ];
+            for (hit, kind, k) in kinds {
+                if hit {
+                    special.push(self.locate(pa, pb, kind, k, i, stats)?);
+                }
+            }
+        }
+        Ok(special)
+    }
+
+    /// The branch from the Hopf point to `settings.max_speed_ratio` (or its reciprocal), with
+    /// every special point located.
+    pub fn branch(&self, settings: &BranchSettings) -> Result<FlangeBranch, FlangeBranchError> {
+        let mut stats = Stats::default();
+        let h = self.hopf;
+        let (a, b) = self.start(&mut stats)?;
         let mut step = settings.continuation_step.min((b.u - a.u).norm());
         let mut points = vec![a, b];
         let end;
@@ -574,35 +630,7 @@ impl<'a> Problem<'a> {
                 break;
             }
         }
-        let mut special = Vec::new();
-        for i in 1..points.len() {
-            let (pa, pb) = (&points[i - 1], &points[i]);
-            let (ta, tb) = (pa.tests(), pb.tests());
-            let fold = ta[0].signum() != tb[0].signum();
-            let kinds = [
-                (fold, SpecialKind::Fold, 0),
-                (
-                    !fold && ta[1].signum() != tb[1].signum(),
-                    SpecialKind::BranchPoint,
-                    1,
-                ),
-                (
-                    ta[2].signum() != tb[2].signum(),
-                    SpecialKind::PeriodDoubling,
-                    2,
-                ),
-                (
-                    ta[3].is_finite() && tb[3].is_finite() && ta[3].signum() != tb[3].signum(),
-                    SpecialKind::Torus,
-                    3,
-                ),
-            ];
-            for (hit, kind, k) in kinds {
-                if hit {
-                    special.push(self.locate(pa, pb, kind, k, i, &mut stats)?);
-                }
-            }
-        }
+        let special = self.locate_all(&points, &mut stats)?;
         Ok(FlangeBranch {
             hopf: h.clone(),
             points,
@@ -693,25 +721,9 @@ impl<'a> Problem<'a> {
         let bisection_speed = if kind == SpecialKind::Fold {
             let sign = if a.tangent_gamma > 0.0 { 1.0 } else { -1.0 };
             // Γ rises (sign > 0) before the fold and falls after: maximise sign·Γ
-            let gr = 0.5 * (5f64.sqrt() - 1.0);
-            let (mut x0, mut x3) = (0.0f64, 1.0f64);
-            let mut x1 = x3 - gr * (x3 - x0);
-            let mut x2 = x0 + gr * (x3 - x0);
             let guess = |x: f64| a.u + chord * x;
-            let mut f1 = sign * solve(x1, &guess(x1), stats)?.u[5];
-            let mut f2 = sign * solve(x2, &guess(x2), stats)?.u[5];
-            while x3 - x0 > 1e-7 {
-                if f1 > f2 {
-                    (x3, x2, f2) = (x2, x1, f1);
-                    x1 = x3 - gr * (x3 - x0);
-                    f1 = sign * solve(x1, &guess(x1), stats)?.u[5];
-                } else {
-                    (x0, x1, f1) = (x1, x2, f2);
-                    x2 = x0 + gr * (x3 - x0);
-                    f2 = sign * solve(x2, &guess(x2), stats)?.u[5];
-                }
-            }
-            let g = sign * f1.max(f2) * self.hopf.gamma0;
+            let best_g = golden_max(|x| Ok(sign * solve(x, &guess(x), stats)?.u[5]), 1e-7)?;
+            let g = sign * best_g * self.hopf.gamma0;
             Some(self.params.speed_from_gamma(g))
         } else {
             None
@@ -838,6 +850,30 @@ impl<'a> Problem<'a> {
     }
 }
 
+/// The maximum of `f` on `[0, 1]` by golden-section search down to an interval of `tol`.
+fn golden_max(
+    mut f: impl FnMut(f64) -> Result<f64, FlangeBranchError>,
+    tol: f64,
+) -> Result<f64, FlangeBranchError> {
+    let gr = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut x0, mut x3) = (0.0f64, 1.0f64);
+    let mut x1 = x3 - gr * (x3 - x0);
+    let mut x2 = x0 + gr * (x3 - x0);
+    let (mut f1, mut f2) = (f(x1)?, f(x2)?);
+    while x3 - x0 > tol {
+        if f1 > f2 {
+            (x3, x2, f2) = (x2, x1, f1);
+            x1 = x3 - gr * (x3 - x0);
+            f1 = f(x1)?;
+        } else {
+            (x0, x1, f1) = (x1, x2, f2);
+            x2 = x0 + gr * (x3 - x0);
+            f2 = f(x2)?;
+        }
+    }
+    Ok(f1.max(f2))
+}
+
 /// The Illinois method on `Γ(x)/Γ0 − target` for sections `x ∈ [0, 1]`: `lo = (0, f(0))` (the
 /// orbit at 0 is not needed), `hi_point` the orbit at `x = 1`. `None` if the ends do not
 /// bracket the target or Γ was not reached to 1e-12.
@@ -897,11 +933,7 @@ impl FlangeBranch {
         for sp in &self.special_points {
             let before = self.points[sp.index - 1].stable;
             if before || sp.stable_after {
-                let name = serde_json::to_value(sp.kind)
-                    .ok()
-                    .and_then(|v| v.as_str().map(String::from))
-                    .unwrap_or_default();
-                consider(sp.orbit.speed, &name);
+                consider(sp.orbit.speed, sp.kind.name());
             }
         }
         let bistable_range = best
@@ -916,22 +948,17 @@ impl FlangeBranch {
     }
 }
 
-/// Simulates the flanged wheelset at `gamma` from `x0` for `duration` s in steps of at most
-/// `h_max` s, returning `max|z|` over each window of `window` s.
+/// Simulates the wheelset (with its flange) at `gamma` from `x0` for `duration` s in steps of
+/// at most `h_max` s, returning `max|z|` over each window of `window` s and the end state.
 pub fn envelope(
     params: &WheelsetParams,
-    flange: Flange,
     gamma: f64,
     x0: &State,
     duration: f64,
     h_max: f64,
     window: f64,
 ) -> Result<(Vec<f64>, State), OdeError> {
-    let sys = FlangedWheelset {
-        params,
-        flange,
-        gamma,
-    };
+    let sys = Wheelset { params, gamma };
     let per = (window / h_max).ceil() as usize;
     let h = window / per as f64;
     let windows = (duration / window).round() as usize;

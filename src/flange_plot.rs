@@ -3,8 +3,8 @@
 //! Hopf point marked, both critical speeds labelled, the clearance drawn) and the bistability
 //! time series. I/O only; the data come from [`crate::flange_branch`].
 
-use crate::flange::FlangeParams;
 use crate::flange_branch::{FlangeBranch, SpecialKind};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -49,17 +49,119 @@ pub fn diagram_points(branch: &FlangeBranch, semi_gauge: f64) -> Vec<(f64, f64, 
     out
 }
 
+/// The periodic branch, cut where its stability changes: stable solid, unstable dashed.
+fn draw_branch<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    pts: &[(f64, f64, bool)],
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let mut start = 0;
+    for k in 1..=pts.len() {
+        if k == pts.len() || pts[k].2 != pts[start].2 {
+            let mut seg: Vec<(f64, f64)> = pts[start..k].iter().map(|p| (p.0, p.1)).collect();
+            if k < pts.len() {
+                seg.push((pts[k].0, pts[k].1));
+            }
+            if pts[start].2 {
+                chart.draw_series(LineSeries::new(seg, BLUE.stroke_width(2)))?;
+            } else {
+                chart.draw_series(DashedLineSeries::new(seg, 8, 6, RED.stroke_width(2)))?;
+            }
+            start = k;
+        }
+    }
+    Ok(())
+}
+
+/// The located special points: folds green, others red.
+fn draw_special<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    branch: &FlangeBranch,
+    semi_gauge: f64,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let mut any_fold = false;
+    for sp in &branch.special_points {
+        let (x, y) = (
+            sp.orbit.speed,
+            sp.orbit.lateral_amplitude * semi_gauge * 1e3,
+        );
+        let col = if sp.kind == SpecialKind::Fold {
+            GREEN
+        } else {
+            RED
+        };
+        let series = chart.draw_series([TriangleMarker::new((x, y), 9, col.filled())])?;
+        if sp.kind == SpecialKind::Fold && !any_fold {
+            any_fold = true;
+            series
+                .label("fold (located)")
+                .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, col.filled()));
+        }
+    }
+    Ok(())
+}
+
+/// The straight run (stable below V0, unstable above), the clearance and the Hopf point.
+fn draw_frame<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    v0: f64,
+    (xmin, xmax, ymax): (f64, f64, f64),
+    clearance: f64,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    // the straight run: stable below V0, unstable above
+    chart
+        .draw_series(LineSeries::new(
+            [(xmin, 0.0), (v0, 0.0)],
+            BLUE.stroke_width(2),
+        ))?
+        .label("stable")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLUE.stroke_width(2)));
+    chart
+        .draw_series(DashedLineSeries::new(
+            [(v0, 0.0), (xmax, 0.0)],
+            8,
+            6,
+            RED.stroke_width(2),
+        ))?
+        .label("unstable")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], RED.stroke_width(2)));
+    // the clearance
+    let c = clearance * 1e3;
+    chart.draw_series(DashedLineSeries::new(
+        [(xmin, c), (xmax, c)],
+        3,
+        4,
+        GREY.stroke_width(1),
+    ))?;
+    chart.draw_series([Text::new(
+        format!("flange clearance {:.1} mm", c),
+        (xmin + 0.6 * (xmax - xmin), c - 0.05 * ymax),
+        ("sans-serif", 15).into_font().color(&GREY),
+    )])?;
+    // Hopf point and special points
+    chart
+        .draw_series([Rectangle::new(
+            [
+                (v0 - 0.006 * (xmax - xmin), -0.012 * ymax),
+                (v0 + 0.006 * (xmax - xmin), 0.012 * ymax),
+            ],
+            BLACK.filled(),
+        )])?
+        .label("Hopf point")
+        .legend(|(x, y)| Rectangle::new([(x + 6, y - 5), (x + 16, y + 5)], BLACK.filled()));
+    Ok(())
+}
+
 /// Draws the bifurcation diagram of `branch` into `path` (PNG).
 pub fn bifurcation_diagram(
     branch: &FlangeBranch,
-    flange: &FlangeParams,
-    semi_gauge: f64,
+    params: &crate::model::WheelsetParams,
     title: &str,
     path: &Path,
 ) -> Result<(), String> {
     font();
     let e = |x: DrawingAreaErrorKind<_>| format!("drawing {}: {x:?}", path.display());
-    let pts = diagram_points(branch, semi_gauge);
+    let pts = diagram_points(branch, params.semi_gauge);
+    let semi_gauge = params.semi_gauge;
     let v0 = branch.hopf.critical_speed;
     let crit = branch.critical_speeds();
     // up to 2 V0: beyond it the flange orbit only creeps up (the branch goes on to 3 V0)
@@ -69,7 +171,7 @@ pub fn bifurcation_diagram(
     let ymax = pts
         .iter()
         .map(|p| p.1)
-        .fold(flange.clearance * 1e3, f64::max)
+        .fold(params.flange_clearance * 1e3, f64::max)
         * 1.2;
     let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
@@ -88,102 +190,9 @@ pub fn bifurcation_diagram(
         .axis_desc_style(("sans-serif", 17))
         .draw()
         .map_err(e)?;
-    // the straight run: stable below V0, unstable above
-    chart
-        .draw_series(LineSeries::new(
-            [(xmin, 0.0), (v0, 0.0)],
-            BLUE.stroke_width(2),
-        ))
-        .map_err(e)?
-        .label("stable")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLUE.stroke_width(2)));
-    chart
-        .draw_series(DashedLineSeries::new(
-            [(v0, 0.0), (xmax, 0.0)],
-            8,
-            6,
-            RED.stroke_width(2),
-        ))
-        .map_err(e)?
-        .label("unstable")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], RED.stroke_width(2)));
-    // the periodic branch, cut where its stability changes
-    let mut start = 0;
-    for k in 1..=pts.len() {
-        if k == pts.len() || pts[k].2 != pts[start].2 {
-            let seg: Vec<(f64, f64)> = pts[start..k.min(pts.len())]
-                .iter()
-                .map(|p| (p.0, p.1))
-                .collect();
-            let seg = if k < pts.len() {
-                let mut s = seg;
-                s.push((pts[k].0, pts[k].1));
-                s
-            } else {
-                seg
-            };
-            if pts[start].2 {
-                chart
-                    .draw_series(LineSeries::new(seg, BLUE.stroke_width(2)))
-                    .map_err(e)?;
-            } else {
-                chart
-                    .draw_series(DashedLineSeries::new(seg, 8, 6, RED.stroke_width(2)))
-                    .map_err(e)?;
-            }
-            start = k;
-        }
-    }
-    // the clearance
-    let c = flange.clearance * 1e3;
-    chart
-        .draw_series(DashedLineSeries::new(
-            [(xmin, c), (xmax, c)],
-            3,
-            4,
-            GREY.stroke_width(1),
-        ))
-        .map_err(e)?;
-    chart
-        .draw_series([Text::new(
-            format!("flange clearance {:.1} mm", c),
-            (xmin + 0.6 * (xmax - xmin), c - 0.05 * ymax),
-            ("sans-serif", 15).into_font().color(&GREY),
-        )])
-        .map_err(e)?;
-    // Hopf point and special points
-    chart
-        .draw_series([Rectangle::new(
-            [
-                (v0 - 0.006 * (xmax - xmin), -0.012 * ymax),
-                (v0 + 0.006 * (xmax - xmin), 0.012 * ymax),
-            ],
-            BLACK.filled(),
-        )])
-        .map_err(e)?
-        .label("Hopf point")
-        .legend(|(x, y)| Rectangle::new([(x + 6, y - 5), (x + 16, y + 5)], BLACK.filled()));
-    let mut any_fold = false;
-    for sp in &branch.special_points {
-        let (x, y) = (
-            sp.orbit.speed,
-            sp.orbit.lateral_amplitude * semi_gauge * 1e3,
-        );
-        let col = if sp.kind == SpecialKind::Fold {
-            GREEN
-        } else {
-            RED
-        };
-        let series = chart
-            .draw_series([TriangleMarker::new((x, y), 9, col.filled())])
-            .map_err(e)?;
-        if sp.kind == SpecialKind::Fold && !any_fold {
-            any_fold = true;
-            series
-                .label("fold (located)")
-                .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, col.filled()));
-        }
-    }
+    draw_branch(&mut chart, &pts).map_err(e)?;
+    draw_frame(&mut chart, v0, (xmin, xmax, ymax), params.flange_clearance).map_err(e)?;
+    draw_special(&mut chart, branch, semi_gauge).map_err(e)?;
     // both critical speeds
     let mut label = |v: f64, text: String, dy: f64| -> Result<(), String> {
         chart
@@ -298,7 +307,7 @@ pub fn envelopes(
 /// 60 000 s at 2.9 m/s). `cases` are `(name, wheelset, flange)`; the bistability figure is drawn
 /// for the first case with a bistable range, at the middle of it.
 pub fn write_figures(
-    cases: &[(&str, crate::model::WheelsetParams, FlangeParams)],
+    cases: &[(&str, crate::model::WheelsetParams)],
     settings: &crate::config::BranchSettings,
     out: &Path,
 ) -> Result<Vec<std::path::PathBuf>, String> {
@@ -306,18 +315,17 @@ pub fn write_figures(
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let mut written = Vec::new();
     let mut bistable_done = false;
-    for (name, p, f) in cases {
+    for (name, p) in cases {
         let h = crate::hopf::analyse(p).map_err(|e| e.to_string())?;
-        let fl = f.law(p);
-        let prob = Problem::new(p, &h, fl, settings.continuation_steps_per_period);
+        let prob = Problem::new(p, &h, settings.continuation_steps_per_period);
         let b = prob.branch(settings).map_err(|e| e.to_string())?;
         let path = out.join(format!("flange_bifurcation_{name}.png"));
         let crit = b.critical_speeds();
         let title = format!(
             "{name}: p3 = {:.3e} 1/s^2, flange {:.3e} N/m",
-            p.p3, f.stiffness
+            p.p3, p.flange_stiffness
         );
-        bifurcation_diagram(&b, f, p.semi_gauge, &title, &path)?;
+        bifurcation_diagram(&b, p, &title, &path)?;
         written.push(path);
         let Some([lo, hi]) = crit.bistable_range else {
             continue;
@@ -341,7 +349,7 @@ pub fn write_figures(
             let z0 = k * un.lateral_amplitude;
             let x0 = crate::model::State::new(z0, 0.0, 0.0, 0.0);
             let (env, _) =
-                envelope(p, fl, gamma, &x0, 60_000.0, 0.05, 100.0).map_err(|e| e.to_string())?;
+                envelope(p, gamma, &x0, 60_000.0, 0.05, 100.0).map_err(|e| e.to_string())?;
             let pts: Vec<(f64, f64)> = std::iter::once((0.0, z0 * mm))
                 .chain(
                     env.iter()

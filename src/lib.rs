@@ -15,7 +15,7 @@
 //! - [`orbit`]: orbits, their amplitudes and the orbit at a requested forward speed;
 //! - [`continuation`]: the branch past Weber's reach (Newton shooting, pseudo-arclength) with
 //!   Floquet multipliers, folds and other special points;
-//! - [`flange`]: the flange contact force φ(z) of issue 11 and the flanged vector field;
+//! - [`model::flange`]: the flange contact force φ(z) of issue 11 (a force law of the model);
 //! - [`mesh`]: step meshes that resolve the flange contact, fixed per Newton solve;
 //! - [`flange_branch`]: the flanged branch, located folds and multiplier crossings, critical speeds;
 //! - [`simulate`]: direct simulation (time series);
@@ -30,8 +30,8 @@ pub mod cli;
 pub mod config;
 pub mod continuation;
 pub mod figures;
-pub mod flange;
 pub mod flange_branch;
+#[cfg(feature = "plot")]
 pub mod flange_plot;
 pub mod hopf;
 pub mod mesh;

@@ -18,7 +18,7 @@
 //! contact. A step then never straddles a kink of the reference orbit, and a kink of the
 //! current orbit lies within one continuation step's motion of a mesh node.
 
-use crate::flange::Flange;
+use crate::model::flange::Flange;
 use crate::model::{Mat4, State};
 use crate::ode::{self, OdeError, Sensitivity, Stats, System};
 

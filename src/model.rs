@@ -13,6 +13,7 @@
 //! ```
 
 pub mod field;
+pub mod flange;
 pub mod force;
 pub mod laws;
 
@@ -34,7 +35,10 @@ pub type Mat4 = Matrix4<f64>;
 /// `k` are dimensionless. The vehicle quantities (SI) turn the reciprocal speed `Γ` into a forward
 /// speed `V = f·k/(m·Γ)`; `semi_gauge` `b` is the unit of `z = y/b`. `semi_gauge`,
 /// `wheel_radius` and `axle_load` are kept for the record (the profile coefficients are given
-/// directly, as in the paper's section 5) and used by no computation.
+/// directly, as in the paper's section 5) and used by no computation. The flange (issue 11,
+/// [`crate::flange`]) is given in SI and enters as `K = flange_stiffness/mass`,
+/// `d = flange_clearance/semi_gauge`, `w = flange_smoothing/semi_gauge`: with a flange, `mass`
+/// and `semi_gauge` enter the computation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WheelsetParams {
     /// `A = f·k/(m·b)`, creep stiffness of the yaw–lateral coupling (s⁻²).
@@ -63,6 +67,12 @@ pub struct WheelsetParams {
     pub wheel_radius: f64,
     /// Total axle load `W` (N).
     pub axle_load: f64,
+    /// Lateral flange contact stiffness (N/m); 0 = no flange, the paper's model.
+    pub flange_stiffness: f64,
+    /// Flangeway clearance at the centred position (m).
+    pub flange_clearance: f64,
+    /// Width of the C² transition into full flange stiffness (m).
+    pub flange_smoothing: f64,
 }
 
 impl Default for WheelsetParams {
@@ -74,7 +84,8 @@ impl Default for WheelsetParams {
 impl WheelsetParams {
     /// The paper's section 5 values with `h3 = h1` and `p3 = 0` (conical wheel):
     /// `A = 41400`, `h1 = 10.35`, `p1 = 3219` (s⁻²), `ρ = 0.00225`, `Σ = 1`, `k = 2`,
-    /// `m = 907 kg`, `f = 13.35·10⁶ N`, `b = 0.7112 m`, `r = 0.4572 m`, `W = 133 500 N`.
+    /// `m = 907 kg`, `f = 13.35·10⁶ N`, `b = 0.7112 m`, `r = 0.4572 m`, `W = 133 500 N`; no
+    /// flange (stiffness 0; clearance 9.1 mm, smoothing 0.5 mm for when one is given).
     pub fn paper() -> Self {
         Self {
             a: 41400.0,
@@ -90,6 +101,9 @@ impl WheelsetParams {
             semi_gauge: 0.7112,
             wheel_radius: 0.4572,
             axle_load: 133_500.0,
+            flange_stiffness: 0.0,
+            flange_clearance: 0.0091,
+            flange_smoothing: 0.0005,
         }
     }
 

@@ -4,36 +4,24 @@
 //! `params/flange_conical.yaml`. Reference numbers: docs/decisions/flange-mesh.md.
 
 use hopf_wheelset::config::{BranchSettings, Config};
-use hopf_wheelset::flange::{Flange, FlangeParams};
 use hopf_wheelset::flange_branch::{envelope, FlangeBranch, Problem, SpecialKind};
 use hopf_wheelset::hopf::{self, HopfPoint};
 use hopf_wheelset::mesh::MeshSpec;
+use hopf_wheelset::model::flange::Flange;
+use hopf_wheelset::model::FromParams;
 use hopf_wheelset::model::{State, WheelsetParams};
-use hopf_wheelset::params_file::{self, ParamValue};
+use hopf_wheelset::params_file;
 
-/// The wheelset and the flange of a parameter file (the flange keys read here, the rest
-/// through the ordinary loader).
-fn load(file: &str) -> (WheelsetParams, FlangeParams) {
+/// The wheelset (flange included) of a parameter file, through the ordinary loader.
+fn load(file: &str) -> WheelsetParams {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
     let vals = params_file::load_file(&path, "/", "hopf_wheelset").unwrap();
     let mut cfg = Config::default();
-    let mut fl = FlangeParams::default();
     for (n, v) in &vals {
-        let x = match v {
-            ParamValue::Double(x) => *x,
-            ParamValue::Integer(i) => *i as f64,
-            other => panic!("{n}: {other:?}"),
-        };
-        match n.as_str() {
-            "flange_stiffness" => fl.stiffness = x,
-            "flange_clearance" => fl.clearance = x,
-            "flange_smoothing" => fl.smoothing = x,
-            _ => params_file::apply(&mut cfg, n, v).unwrap(),
-        }
+        params_file::apply(&mut cfg, n, v).unwrap();
     }
     cfg.validate().unwrap();
-    fl.validate().unwrap();
-    (cfg.wheelset, fl)
+    cfg.wheelset
 }
 
 fn settings(max_speed_ratio: f64) -> BranchSettings {
@@ -43,10 +31,8 @@ fn settings(max_speed_ratio: f64) -> BranchSettings {
     }
 }
 
-fn branch(p: &WheelsetParams, h: &HopfPoint, fl: Flange, base: usize, ratio: f64) -> FlangeBranch {
-    Problem::new(p, h, fl, base)
-        .branch(&settings(ratio))
-        .unwrap()
+fn branch(p: &WheelsetParams, h: &HopfPoint, base: usize, ratio: f64) -> FlangeBranch {
+    Problem::new(p, h, base).branch(&settings(ratio)).unwrap()
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -55,13 +41,13 @@ fn rel(a: f64, b: f64) -> f64 {
 
 #[test]
 fn worn_profile_fold_located_and_checked_two_ways() {
-    let (p, f) = load("params/flange_worn.yaml");
+    let p = load("params/flange_worn.yaml");
     assert_eq!(p.p3, 2.0e6);
     let h = hopf::analyse(&p).unwrap();
     // the flange does not touch the Hopf point: subcritical (p3 far above the bound (76))
     assert!(!h.supercritical && h.first_lyapunov > 0.0);
-    let fl = f.law(&p);
-    let b = branch(&p, &h, fl, 100, 1.5);
+    let fl = Flange::from_params(&p);
+    let b = branch(&p, &h, 100, 1.5);
     let folds: Vec<_> = b
         .special_points
         .iter()
@@ -76,7 +62,10 @@ fn worn_profile_fold_located_and_checked_two_ways() {
     assert!(rel(fold.orbit.lateral_amplitude, 1.2815288174e-2) < 1e-9);
     // at the fold: just inside the smoothing band (penetration 0.014 mm of 0.5 mm)
     let pen = fold.orbit.flange_penetration_m;
-    assert!(pen > 0.0 && pen < 0.1 * f.smoothing, "penetration {pen} m");
+    assert!(
+        pen > 0.0 && pen < 0.1 * p.flange_smoothing,
+        "penetration {pen} m"
+    );
     // the test function (Γ component of the tangent) vanishes, two multipliers at +1 (the
     // trivial one and the one passing through +1: a Jordan block, so a pair 1 ± O(√δ))
     assert!(fold.test_function.abs() < 1e-10, "{}", fold.test_function);
@@ -93,7 +82,7 @@ fn worn_profile_fold_located_and_checked_two_ways() {
     assert!(rel(bis, v) < 1e-9, "bisection {bis:.12} vs {v:.12}");
     // 2. a finer discretisation (four times the steps everywhere) moves the fold by the
     //    default's discretisation error: measured 6.0e-7 relative (order 5: 1.7e-9 at 400)
-    let fine = branch(&p, &h, fl, 400, 1.5);
+    let fine = branch(&p, &h, 400, 1.5);
     let vf = fine
         .special_points
         .iter()
@@ -120,10 +109,10 @@ fn worn_profile_fold_located_and_checked_two_ways() {
 
 #[test]
 fn stable_flange_orbit_is_where_a_long_simulation_settles_and_bistability() {
-    let (p, f) = load("params/flange_worn.yaml");
+    let p = load("params/flange_worn.yaml");
     let h = hopf::analyse(&p).unwrap();
-    let fl = f.law(&p);
-    let prob = Problem::new(&p, &h, fl, 100);
+    let fl = Flange::from_params(&p);
+    let prob = Problem::new(&p, &h, 100);
     let b = prob.branch(&settings(1.5)).unwrap();
     // 2.9 m/s lies between the critical speeds 2.775 and 3.178 m/s
     let speed = 2.9;
@@ -151,7 +140,7 @@ fn stable_flange_orbit_is_where_a_long_simulation_settles_and_bistability() {
     // last 2000 s its maximum equals the orbit's amplitude to 1e-6 (measured 2e-9; steps of
     // 0.05 s, maxima taken at the steps)
     let x0 = State::new(1.1 * unstable.lateral_amplitude, 0.0, 0.0, 0.0);
-    let (env, _) = envelope(&p, fl, gamma, &x0, 30_000.0, 0.05, 20.0).unwrap();
+    let (env, _) = envelope(&p, gamma, &x0, 30_000.0, 0.05, 20.0).unwrap();
     let last = env[env.len() - 100..].iter().cloned().fold(0.0, f64::max);
     assert!(
         rel(last, stable.lateral_amplitude) < 1e-6,
@@ -162,7 +151,7 @@ fn stable_flange_orbit_is_where_a_long_simulation_settles_and_bistability() {
     // small disturbance: a tenth of the unstable orbit decays, at the rate of the equilibrium's
     // critical eigenvalue (2.56e-5 1/s at 2.9 m/s: a factor e in 39 000 s)
     let x0 = State::new(0.1 * unstable.lateral_amplitude, 0.0, 0.0, 0.0);
-    let (env, _) = envelope(&p, fl, gamma, &x0, 40_000.0, 0.1, 20.0).unwrap();
+    let (env, _) = envelope(&p, gamma, &x0, 40_000.0, 0.1, 20.0).unwrap();
     let re = p
         .linear_matrix(gamma)
         .complex_eigenvalues()
@@ -183,11 +172,10 @@ fn stable_flange_orbit_is_where_a_long_simulation_settles_and_bistability() {
 
 #[test]
 fn conical_wheel_with_flange_is_supercritical_and_saturates_at_the_flange() {
-    let (p, f) = load("params/flange_conical.yaml");
+    let p = load("params/flange_conical.yaml");
     let h = hopf::analyse(&p).unwrap();
     assert!(h.supercritical);
-    let fl = f.law(&p);
-    let b = branch(&p, &h, fl, 100, 3.0);
+    let b = branch(&p, &h, 100, 3.0);
     assert!(b.special_points.is_empty(), "{:?}", b.special_points);
     assert!(b.points.iter().all(|q| q.stable));
     let c = b.critical_speeds();
@@ -198,8 +186,8 @@ fn conical_wheel_with_flange_is_supercritical_and_saturates_at_the_flange() {
     // smoothing (without a flange max|z| = 1.79 there, y = 1.27 m)
     let end = b.points.last().unwrap();
     assert!(rel(end.speed, 3.0 * h.critical_speed) < 0.02);
-    assert!(end.lateral_amplitude_m > f.clearance);
-    assert!(end.lateral_amplitude_m < f.clearance + f.smoothing);
+    assert!(end.lateral_amplitude_m > p.flange_clearance);
+    assert!(end.lateral_amplitude_m < p.flange_clearance + p.flange_smoothing);
     assert!(
         rel(
             end.lateral_amplitude_m,
@@ -211,13 +199,12 @@ fn conical_wheel_with_flange_is_supercritical_and_saturates_at_the_flange() {
 #[test]
 fn graded_mesh_resolves_a_stiff_sharp_flange_that_uniform_steps_do_not() {
     // 100 times the stiffness and a 0.1 mm smoothing: contact much shorter and sharper
-    let (p, mut f) = load("params/flange_worn.yaml");
-    f.stiffness = 1.46e9;
-    f.smoothing = 0.0001;
+    let mut p = load("params/flange_worn.yaml");
+    p.flange_stiffness = 1.46e9;
+    p.flange_smoothing = 0.0001;
     let h = hopf::analyse(&p).unwrap();
-    let fl = f.law(&p);
     let at = |spec: Option<MeshSpec>, base: usize| {
-        let mut prob = Problem::new(&p, &h, fl, base);
+        let mut prob = Problem::new(&p, &h, base);
         if let Some(s) = spec {
             prob.spec = s;
         }

@@ -2,12 +2,14 @@
 
 use super::force::{CVec4, ForceLaw, FromParams};
 use super::laws::{Creep, Kinematics, RailProfile, WheelProfile};
+use crate::model::flange::Flange;
 use crate::model::{Mat4, State, WheelsetParams};
 
 /// The laws of the wheelset, summed in this order (a tuple of laws is a law). The order is
 /// the one eq. (49) was evaluated in before the model was split into laws, so the vector field
-/// is the same to the last bit.
-pub type WheelsetLaws = (Kinematics, RailProfile, WheelProfile, Creep);
+/// is the same to the last bit. The flange (issue 11) comes last and adds nothing at all when its
+/// stiffness is 0 or the wheelset is inside the clearance.
+pub type WheelsetLaws = (Kinematics, RailProfile, WheelProfile, Creep, Flange);
 
 /// The wheelset's vector field `f(x, Γ)`: the sum of its laws, with the derivatives everything
 /// downstream needs.

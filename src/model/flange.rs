@@ -15,8 +15,8 @@
 //! Units: `z` is `y/b` (nondimensional), φ is in s⁻² (an acceleration divided by `b`, like
 //! `h(z)`), its `k`-th z-derivative in s⁻².
 
+use super::force::{ForceLaw, FromParams};
 use crate::model::{Mat4, State, WheelsetParams};
-use crate::ode::System;
 
 /// The flange force law φ(z) in the model's units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -29,78 +29,35 @@ pub struct Flange {
     pub w: f64,
 }
 
-/// The flange as the physical parameters give it (SI).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FlangeParams {
-    /// Lateral flange contact stiffness (N/m); 0 = no flange.
-    pub stiffness: f64,
-    /// Lateral clearance between wheel flange and rail at the centred position (m).
-    pub clearance: f64,
-    /// Width of the C² transition from no contact to full stiffness (m).
-    pub smoothing: f64,
-}
-
-impl Default for FlangeParams {
-    /// No flange (stiffness 0), clearance 9.1 mm, smoothing 0.5 mm.
-    fn default() -> Self {
-        Self {
-            stiffness: 0.0,
-            clearance: 0.0091,
-            smoothing: 0.0005,
-        }
-    }
-}
-
-impl FlangeParams {
-    /// The rules: stiffness finite and ≥ 0, clearance finite and > 0, smoothing finite,
-    /// > 0 and < clearance. The error names the parameter and the rule.
-    pub fn validate(&self) -> Result<(), crate::model::ParamError> {
-        use crate::model::ParamError;
-        let fields = [
-            ("flange_stiffness", self.stiffness),
-            ("flange_clearance", self.clearance),
-            ("flange_smoothing", self.smoothing),
-        ];
-        for (name, v) in fields {
-            if !v.is_finite() {
-                return Err(ParamError::new(name, v, "must be a finite number"));
-            }
-        }
-        if self.stiffness < 0.0 {
-            return Err(ParamError::new(
-                "flange_stiffness",
-                self.stiffness,
-                "must be >= 0 (N/m; 0 = no flange)",
-            ));
-        }
-        if self.clearance <= 0.0 {
-            return Err(ParamError::new(
-                "flange_clearance",
-                self.clearance,
-                "must be positive (m)",
-            ));
-        }
-        if self.smoothing <= 0.0 || self.smoothing >= self.clearance {
-            return Err(ParamError::new(
-                "flange_smoothing",
-                self.smoothing,
-                format!(
-                    "must be positive and below flange_clearance = {} m",
-                    crate::model::Readable(self.clearance)
-                ),
-            ));
-        }
-        Ok(())
-    }
-
-    /// The force law in model units for a wheelset of mass `m` (kg) and semi-gauge `b` (m).
-    pub fn law(&self, p: &WheelsetParams) -> Flange {
+impl FromParams for Flange {
+    /// `K = flange_stiffness/mass`, `d = flange_clearance/semi_gauge`,
+    /// `w = flange_smoothing/semi_gauge` (the rules on them are the parameter table's:
+    /// stiffness ≥ 0, clearance > 0, 0 < smoothing < clearance).
+    fn from_params(p: &WheelsetParams) -> Self {
         Flange {
-            k: self.stiffness / p.mass,
-            d: self.clearance / p.semi_gauge,
-            w: self.smoothing / p.semi_gauge,
+            k: p.flange_stiffness / p.mass,
+            d: p.flange_clearance / p.semi_gauge,
+            w: p.flange_smoothing / p.semi_gauge,
         }
     }
+}
+
+impl ForceLaw for Flange {
+    const NAME: &'static str = "flange";
+    /// `−φ(z)` in the lateral row; nothing at all without contact (bit-identical results).
+    #[inline]
+    fn add_value(&self, x: &State, _gamma: f64, acc: &mut State) {
+        if self.in_contact(x[0]) {
+            acc[1] -= self.phi(x[0])[0];
+        }
+    }
+    #[inline]
+    fn add_jacobian(&self, x: &State, _gamma: f64, j: &mut Mat4) {
+        if self.in_contact(x[0]) {
+            j[(1, 0)] -= self.phi(x[0])[1];
+        }
+    }
+    // every derivative of φ vanishes at z = 0 (d > 0): nothing at rest, no Γ dependence
 }
 
 impl Flange {
@@ -172,53 +129,20 @@ impl Flange {
     }
 }
 
-/// The wheelset with a flange at a fixed reciprocal speed Γ (s⁻¹), in physical time: today's
-/// vector field (`WheelsetParams::rhs`) with `−φ(z)` added to `z̈`. With `flange.k == 0` it is
-/// [`crate::ode::Wheelset`] bit for bit (the force is not even added).
-#[derive(Debug, Clone, Copy)]
-pub struct FlangedWheelset<'a> {
-    /// Parameters.
-    pub params: &'a WheelsetParams,
-    /// The flange force law.
-    pub flange: Flange,
-    /// Reciprocal speed Γ (s⁻¹).
-    pub gamma: f64,
-}
-
-impl System for FlangedWheelset<'_> {
-    #[inline]
-    fn f(&self, x: &State) -> State {
-        let mut f = self.params.rhs(x, self.gamma);
-        if self.flange.in_contact(x[0]) {
-            f[1] -= self.flange.phi(x[0])[0];
-        }
-        f
-    }
-    #[inline]
-    fn jac(&self, x: &State) -> Mat4 {
-        let mut j = self.params.jacobian(x, self.gamma);
-        if self.flange.in_contact(x[0]) {
-            j[(1, 0)] -= self.flange.phi(x[0])[1];
-        }
-        j
-    }
-    #[inline]
-    fn f_param(&self, x: &State) -> State {
-        self.params.a1_matrix() * x
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn worn() -> Flange {
-        let p = WheelsetParams::paper();
-        FlangeParams {
-            stiffness: 1.46e7,
-            ..FlangeParams::default()
+    fn flanged(p3: f64) -> WheelsetParams {
+        WheelsetParams {
+            p3,
+            flange_stiffness: 1.46e7,
+            ..WheelsetParams::paper()
         }
-        .law(&p)
+    }
+
+    fn worn() -> Flange {
+        Flange::from_params(&flanged(2.0e6))
     }
 
     #[test]
@@ -322,42 +246,45 @@ mod tests {
     }
 
     #[test]
-    fn flanged_system_matches_the_paper_vector_field_inside_the_clearance_bit_for_bit() {
-        let p = WheelsetParams::paper_case(1.0, 0.2);
-        let sys0 = crate::ode::Wheelset {
-            params: &p,
-            gamma: 9000.0,
+    fn the_flanged_field_is_the_paper_field_inside_the_clearance_bit_for_bit() {
+        use crate::model::VectorField;
+        let paper = WheelsetParams::paper_case(1.0, 0.2);
+        let with = WheelsetParams {
+            flange_stiffness: 1.46e7,
+            ..paper
         };
-        let none = FlangedWheelset {
-            params: &p,
-            flange: Flange::NONE,
-            gamma: 9000.0,
-        };
-        let with = FlangedWheelset {
-            params: &p,
-            flange: worn(),
-            gamma: 9000.0,
-        };
+        let (f0, f1) = (VectorField::new(&paper), VectorField::new(&with));
+        let g = 9000.0;
         for x in [
             State::new(0.3, -0.2, 0.05, 0.01),
             State::new(0.005, 0.01, -0.001, 0.002),
+            State::new(-0.0127, 0.01, -0.001, 0.002),
         ] {
-            assert_eq!(sys0.f(&x), none.f(&x));
-            assert_eq!(sys0.jac(&x), none.jac(&x));
             if x[0].abs() < worn().d {
-                assert_eq!(sys0.f(&x), with.f(&x));
-                assert_eq!(sys0.jac(&x), with.jac(&x));
+                assert_eq!(f0.rhs(&x, g), f1.rhs(&x, g));
+                assert_eq!(f0.jacobian(&x, g), f1.jacobian(&x, g));
+            } else {
+                assert_ne!(f0.rhs(&x, g), f1.rhs(&x, g));
             }
         }
+        // at rest: the Hopf normal form's ingredients are unchanged
+        assert_eq!(f0.linear_matrix(g), f1.linear_matrix(g));
+        assert_eq!(f0.a1_matrix(), f1.a1_matrix());
+        let h0 = crate::hopf::analyse(&paper).unwrap();
+        let h1 = crate::hopf::analyse(&with).unwrap();
+        assert_eq!(h0.gamma0, h1.gamma0);
+        assert_eq!(h0.first_lyapunov, h1.first_lyapunov);
+        assert_eq!(h0.alpha_prime, h1.alpha_prime);
+        assert_eq!(h0.criterion_64, h1.criterion_64);
         // in contact the Jacobian of the flanged field matches finite differences
         let x = State::new(worn().d + 0.4 * worn().w, 0.01, 0.002, -0.001);
-        let j = with.jac(&x);
+        let j = f1.jacobian(&x, g);
         let h = 1e-7 * worn().w;
         for c in 0..4 {
             let (mut xp, mut xm) = (x, x);
             xp[c] += h;
             xm[c] -= h;
-            let fd = (with.f(&xp) - with.f(&xm)) / (2.0 * h);
+            let fd = (f1.rhs(&xp, g) - f1.rhs(&xm, g)) / (2.0 * h);
             for r in 0..4 {
                 assert!(
                     (fd[r] - j[(r, c)]).abs() <= 1e-5 * (1.0 + j[(r, c)].abs()),
@@ -371,56 +298,52 @@ mod tests {
 
     #[test]
     fn refusals_name_the_parameter_and_the_rule() {
-        let ok = FlangeParams {
-            stiffness: 1.46e7,
-            ..FlangeParams::default()
-        };
+        let ok = flanged(0.0);
         assert!(ok.validate().is_ok());
-        assert!(FlangeParams::default().validate().is_ok());
-        let bad = |f: FlangeParams, name: &str, rule: &str| {
-            let e = f.validate().unwrap_err();
+        let bad = |p: WheelsetParams, name: &str, rule: &str| {
+            let e = p.validate().unwrap_err();
             assert_eq!(e.parameter, name);
             assert!(e.to_string().contains(rule), "{e}");
         };
         bad(
-            FlangeParams {
-                stiffness: -1.0,
+            WheelsetParams {
+                flange_stiffness: -1.0,
                 ..ok
             },
             "flange_stiffness",
             "must be >= 0",
         );
         bad(
-            FlangeParams {
-                stiffness: f64::INFINITY,
+            WheelsetParams {
+                flange_stiffness: f64::INFINITY,
                 ..ok
             },
             "flange_stiffness",
             "finite",
         );
         bad(
-            FlangeParams {
-                clearance: 0.0,
+            WheelsetParams {
+                flange_clearance: 0.0,
                 ..ok
             },
             "flange_clearance",
             "must be positive",
         );
         bad(
-            FlangeParams {
-                smoothing: 0.0,
+            WheelsetParams {
+                flange_smoothing: 0.0,
                 ..ok
             },
             "flange_smoothing",
-            "below flange_clearance",
+            "must be positive",
         );
         bad(
-            FlangeParams {
-                smoothing: 0.0091,
+            WheelsetParams {
+                flange_smoothing: 0.0091,
                 ..ok
             },
             "flange_smoothing",
-            "below flange_clearance = 0.0091 m",
+            "the smoothing must be below the clearance",
         );
     }
 }
