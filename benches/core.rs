@@ -4,11 +4,12 @@
 //!
 //! `cargo bench --bench core` runs the full set; `-- --quick` (used by CI) fewer repetitions.
 
+use hopf_wheelset::branch::at_speed::orbits_at_speed;
 use hopf_wheelset::config::Config;
 use hopf_wheelset::hopf::analyse;
 use hopf_wheelset::model::{State, WheelsetParams};
 use hopf_wheelset::ode::{self, Stats, Wheelset};
-use hopf_wheelset::{orbit, parallel, simulate, weber};
+use hopf_wheelset::{parallel, simulate, weber};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -83,9 +84,9 @@ fn main() {
     for (h3r, p3r) in CASES {
         let q = WheelsetParams::paper_case(h3r, p3r);
         let hq = analyse(&q).unwrap();
-        let br = weber::sweep(&q, &hq, &cfg.branch, |_| {}).unwrap();
+        let br = weber::sweep(&q, &hq, &cfg.branch, ()).unwrap();
         let iters: usize = br.points.iter().map(|p| p.iterations).sum();
-        let (a, b) = time(reps, || weber::sweep(&q, &hq, &cfg.branch, |_| {}).unwrap());
+        let (a, b) = time(reps, || weber::sweep(&q, &hq, &cfg.branch, ()).unwrap());
         println!(
             "{:<22} {:>6} {:>8} {:>10} {:>12} {:>12} {:>12}",
             format!("h3={h3r}h1 p3={p3r}p1"),
@@ -120,11 +121,11 @@ fn main() {
     for (c, (h3r, p3r)) in cases.iter().zip(CASES) {
         let (_, th) = time(reps * 10, || analyse(&c.wheelset).unwrap());
         let hq = analyse(&c.wheelset).unwrap();
-        let br = hopf_wheelset::continuation::continued_branch(c, &hq).unwrap();
+        let br = hopf_wheelset::continuation::continued_branch(c, &hq, ()).unwrap();
         // the whole job, Hopf point included (what AUTO-07p's 0.25 s covers)
         let (a, b) = time(reps, || {
             let hq = analyse(&c.wheelset).unwrap();
-            hopf_wheelset::continuation::continued_branch(c, &hq).unwrap()
+            hopf_wheelset::continuation::continued_branch(c, &hq, ()).unwrap()
         });
         println!(
             "{:<22} {:>10} {:>6} {:>6} {:>8.2} {:>10} {:>12} {:>12} {:>12}",
@@ -144,7 +145,7 @@ fn main() {
     let all = |threads: usize| {
         parallel::map(&cases, threads, |c| {
             let hq = analyse(&c.wheelset).unwrap();
-            hopf_wheelset::continuation::continued_branch(c, &hq).unwrap()
+            hopf_wheelset::continuation::continued_branch(c, &hq, ()).unwrap()
         })
     };
     let (_, seq) = time(reps.min(5), || all(1));
@@ -155,10 +156,8 @@ fn main() {
         fmt(seq),
         fmt(par)
     );
-    let cb = hopf_wheelset::continuation::continued_branch(&cfg, &h).unwrap();
-    let (a, b) = time(reps, || {
-        hopf_wheelset::continuation::orbits_at_speed(&cfg, &cb, 8.0, 0).unwrap()
-    });
+    let cb = hopf_wheelset::continuation::continued_branch(&cfg, &h, ()).unwrap();
+    let (a, b) = time(reps, || orbits_at_speed(&cb, 8.0, 0).unwrap());
     println!(
         "{:<46} {:>12} {:>12}",
         "orbit at 8 m/s from a cached continued branch",
@@ -167,8 +166,8 @@ fn main() {
     );
     let (a, b) = time(reps, || {
         let hh = analyse(&p).unwrap();
-        let bb = hopf_wheelset::continuation::continued_branch(&cfg, &hh).unwrap();
-        hopf_wheelset::continuation::orbits_at_speed(&cfg, &bb, 8.0, 0).unwrap()
+        let bb = hopf_wheelset::continuation::continued_branch(&cfg, &hh, ()).unwrap();
+        orbits_at_speed(&bb, 8.0, 0).unwrap()
     });
     println!(
         "{:<46} {:>12} {:>12}",
@@ -177,8 +176,8 @@ fn main() {
         fmt(b)
     );
     println!();
-    let br = weber::sweep(&p, &h, &cfg.branch, |_| {}).unwrap();
-    let (a, b) = time(reps, || orbit::orbit_at_speed(&cfg, &br, 3.4, 0).unwrap());
+    let br = weber::sweep(&p, &h, &cfg.branch, ()).unwrap();
+    let (a, b) = time(reps, || orbits_at_speed(&br, 3.4, 0).unwrap());
     println!(
         "{:<46} {:>12} {:>12}",
         "orbit at 3.4 m/s from a cached branch",
@@ -187,8 +186,8 @@ fn main() {
     );
     let (a, b) = time(reps, || {
         let hh = analyse(&p).unwrap();
-        let bb = weber::sweep(&p, &hh, &cfg.branch, |_| {}).unwrap();
-        orbit::orbit_at_speed(&cfg, &bb, 3.4, 0).unwrap()
+        let bb = weber::sweep(&p, &hh, &cfg.branch, ()).unwrap();
+        orbits_at_speed(&bb, 3.4, 0).unwrap()
     });
     println!(
         "{:<46} {:>12} {:>12}",
@@ -199,7 +198,7 @@ fn main() {
     let mut sim = cfg;
     sim.branch.simulation_duration = 100.0;
     sim.branch.simulation_samples = 1000;
-    let (a, b) = time(reps, || simulate::simulate(&sim).unwrap());
+    let (a, b) = time(reps, || simulate::simulate(&sim, ()).unwrap());
     println!(
         "{:<46} {:>12} {:>12}",
         "simulation, per simulated second",
@@ -225,7 +224,9 @@ fn branch_error(c: &Config, b: &hopf_wheelset::continuation::ContinuationBranch)
         .filter(|p| p.speed >= 1.05 * h.critical_speed)
     {
         let s = State::from_row_slice(&pt.initial_state);
-        let o = orbit::solve_orbit(&tight, h, pt.gamma, pt.speed, &s, pt.period, 0).unwrap();
+        let o =
+            hopf_wheelset::periodic::solve_orbit(&tight, h, pt.gamma, pt.speed, &s, pt.period, 0)
+                .unwrap();
         ea = ea
             .max(rel(pt.lateral_amplitude, o.lateral_amplitude))
             .max(rel(pt.yaw_amplitude, o.yaw_amplitude));
@@ -276,9 +277,9 @@ fn cost_curves(cfg: &Config, quick: bool) {
             continue;
         }
         let (_, t) = time(reps, || {
-            hopf_wheelset::continuation::continued_branch(c, &h).unwrap()
+            hopf_wheelset::continuation::continued_branch(c, &h, ()).unwrap()
         });
-        let b = hopf_wheelset::continuation::continued_branch(c, &h).unwrap();
+        let b = hopf_wheelset::continuation::continued_branch(c, &h, ()).unwrap();
         let (ea, et) = branch_error(c, &b);
         let ratio = prev.map(|p: Duration| t.as_secs_f64() / p.as_secs_f64());
         println!(
@@ -294,16 +295,14 @@ fn cost_curves(cfg: &Config, quick: bool) {
     }
     let cfg = &base;
     let h = analyse(&cfg.wheelset).unwrap();
-    let b = hopf_wheelset::continuation::continued_branch(cfg, &h).unwrap();
+    let b = hopf_wheelset::continuation::continued_branch(cfg, &h, ()).unwrap();
     println!(
         "{:<34} {:>12} {:>8}",
         "orbit at 8 m/s vs samples", "median", "ratio"
     );
     let mut prev = None;
     for n in [100usize, 1000, 10_000] {
-        let (_, t) = time(reps * 3, || {
-            hopf_wheelset::continuation::orbits_at_speed(cfg, &b, 8.0, n).unwrap()
-        });
+        let (_, t) = time(reps * 3, || orbits_at_speed(&b, 8.0, n).unwrap());
         let ratio = prev.map(|p: Duration| t.as_secs_f64() / p.as_secs_f64());
         println!(
             "{:<34} {:>12} {:>8}",
@@ -322,7 +321,7 @@ fn cost_curves(cfg: &Config, quick: bool) {
         let mut c = *cfg;
         c.branch.simulation_duration = d;
         c.branch.simulation_samples = 1000;
-        let (_, t) = time(reps, || simulate::simulate(&c).unwrap());
+        let (_, t) = time(reps, || simulate::simulate(&c, ()).unwrap());
         let ratio = prev.map(|p: Duration| t.as_secs_f64() / p.as_secs_f64());
         println!(
             "{:<34} {:>12} {:>8}",

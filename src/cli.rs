@@ -1,11 +1,12 @@
 //! The command-line front end (`hopf-wheelset`): the same computations as the ROS node, offline,
 //! as tables, JSON or CSV. I/O only; every number comes from the numerical core.
 
+use crate::branch::at_speed;
 use crate::config::{Config, PARAMS};
 use crate::hopf::{self, HopfPoint};
 use crate::params_file::{self, ParamValue};
 use crate::weber::{self, Branch, BranchPoint};
-use crate::{continuation, figures, orbit, plot, simulate};
+use crate::{continuation, figures, plot, simulate};
 use clap::{Args, Parser, Subcommand};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -215,12 +216,14 @@ fn run(cli: Cli) -> Result<(), String> {
             let n = cfg.branch.epsilon_points;
             let show = std::io::stderr().is_terminal();
             let mut done = 0usize;
-            let branch = weber::sweep(&cfg.wheelset, &h, &cfg.branch, |pt| {
+            let observer = crate::control::observe(|pt: &BranchPoint| {
                 done += 1;
                 if show {
                     progress(done, n, pt);
                 }
-            })?;
+            });
+            let branch = weber::sweep(&cfg.wheelset, &h, &cfg.branch, observer)
+                .map_err(|e| e.to_string())?;
             if show {
                 eprint!("\r\x1b[2K");
             }
@@ -256,9 +259,10 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             let cfg = load_config(c.params.as_deref(), &c.set)?;
             let h = hopf::analyse(&cfg.wheelset).map_err(|e| e.to_string())?;
-            orbit::check_request(&h, speed, samples)?;
-            let br = continuation::continued_branch(&cfg, &h)?;
-            let orbits = continuation::orbits_at_speed(&cfg, &br, speed, samples)?;
+            at_speed::check_request(&h, speed, samples).map_err(|e| e.to_string())?;
+            let br = continuation::continued_branch(&cfg, &h, ()).map_err(|e| e.to_string())?;
+            let orbits =
+                at_speed::orbits_at_speed(&br, speed, samples).map_err(|e| e.to_string())?;
             if c.json {
                 let v = serde_json::json!({"hopf": &br.hopf, "orbits": &orbits});
                 println!(
@@ -303,7 +307,7 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Command::Simulate(c) => {
             let cfg = load_config(c.params.as_deref(), &c.set)?;
-            let ts = simulate::simulate(&cfg)?;
+            let ts = simulate::simulate(&cfg, ()).map_err(|e| e.to_string())?;
             if c.json {
                 println!(
                     "{}",
@@ -408,7 +412,7 @@ fn run_cases(files: &[PathBuf], sets: &[String], threads: usize, json: bool) -> 
     let results = crate::parallel::map(&cases, threads, |case| {
         let t = std::time::Instant::now();
         let h = hopf::analyse(&case.config.wheelset).map_err(|e| e.to_string())?;
-        let b = continuation::continued_branch(&case.config, &h)?;
+        let b = continuation::continued_branch(&case.config, &h, ()).map_err(|e| e.to_string())?;
         Ok::<_, String>((b, t.elapsed().as_secs_f64()))
     });
     let wall = start.elapsed().as_secs_f64();
@@ -487,7 +491,7 @@ fn run_cases(files: &[PathBuf], sets: &[String], threads: usize, json: bool) -> 
 fn run_continuation(cfg: &Config, h: &HopfPoint, c: &Common) -> Result<(), String> {
     let show = std::io::stderr().is_terminal();
     let vmax = cfg.branch.max_speed_ratio * h.critical_speed;
-    let br = continuation::continued_branch_observed(cfg, h, |pt| {
+    let observer = crate::control::observe(|pt: &continuation::ContinuationPoint| {
         if show {
             eprint!(
                 "\r[continuation] V = {:.4} m/s of {:.4}, max|z| = {:.4}   ",
@@ -495,7 +499,8 @@ fn run_continuation(cfg: &Config, h: &HopfPoint, c: &Common) -> Result<(), Strin
             );
             let _ = std::io::stderr().flush();
         }
-    })?;
+    });
+    let br = continuation::continued_branch(cfg, h, observer).map_err(|e| e.to_string())?;
     if show {
         eprint!("\r\x1b[2K");
     }

@@ -112,12 +112,12 @@ pub fn compute(cases: &[Case]) -> Result<Vec<Figure>, String> {
     let computed = crate::parallel::map(cases, 0, |case| {
         let c = &case.config;
         let h = analyse(&c.wheelset).map_err(|e| format!("{}: {e}", case.label))?;
-        let w = weber::sweep(&c.wheelset, &h, &c.branch, |_| {})?;
+        let w = weber::sweep(&c.wheelset, &h, &c.branch, ()).map_err(|e| e.to_string())?;
         // drawn curves want points closer than accuracy needs: at most a quarter of the
         // default step (about 75 instead of 30 orbits per branch)
         let mut dense = *c;
         dense.branch.continuation_step = c.branch.continuation_step.min(0.005);
-        let cb = continued_branch(&dense, &h)?;
+        let cb = continued_branch(&dense, &h, ()).map_err(|e| e.to_string())?;
         Ok::<_, String>((h, w, cb))
     });
     for (case, r) in cases.iter().zip(computed) {
@@ -273,7 +273,8 @@ pub fn compute(cases: &[Case]) -> Result<Vec<Figure>, String> {
             0.0,
             0.0,
         );
-        let sim = simulate_from(&case.config, &x0, v, 20_000.0, 100_001)?;
+        let sim = simulate_from(&case.config, &x0, v, 20_000.0, 100_001, ())
+            .map_err(|e| e.to_string())?;
         let window = h.period0;
         let mut env_z = Vec::new();
         let mut env_t = Vec::new();

@@ -11,10 +11,12 @@
 //! - [`hopf`]: the Hopf point, closed forms (55)–(66) beside the numeric eigen-analysis, and the
 //!   first Lyapunov coefficient;
 //! - [`ode`]: the stiff integrator (Radau IIA, order 5) used everywhere;
-//! - [`weber`]: Weber's algorithm, eqs. (30)–(45);
-//! - [`orbit`]: orbits, their amplitudes and the orbit at a requested forward speed;
-//! - [`continuation`]: the branch past Weber's reach (Newton shooting, pseudo-arclength) with
-//!   Floquet multipliers, folds and other special points;
+//! - [`periodic`]: the periodic-orbit problem (shooting residual, exact Jacobian, free
+//!   parameters), its Newton corrector, the orbit record, amplitudes and Floquet multipliers;
+//! - [`branch`]: Weber's algorithm (eqs. 30–45), the continued branch (pseudo-arclength, folds
+//!   and other special points) and the orbit at a requested forward speed on either
+//!   (re-exported as [`weber`], [`continuation`]; [`orbit`] is [`periodic::orbit`]);
+//! - [`control`]: observing progress and cancelling long computations;
 //! - [`simulate`]: direct simulation (time series);
 //! - [`parallel`]: independent cases on the free cores.
 
@@ -22,18 +24,21 @@
 #![allow(clippy::needless_range_loop)]
 #![warn(missing_docs)]
 
+pub mod branch;
 pub mod cli;
 pub mod config;
-pub mod continuation;
+pub mod control;
 pub mod figures;
 pub mod hopf;
 pub mod model;
 pub mod ode;
-pub mod orbit;
 pub mod parallel;
 pub mod params_file;
+pub mod periodic;
 pub mod plot;
 #[cfg(feature = "ros")]
 pub mod ros;
 pub mod simulate;
-pub mod weber;
+
+pub use branch::{continuation, weber};
+pub use periodic::orbit;

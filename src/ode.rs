@@ -48,6 +48,16 @@ pub trait System {
     fn f_param(&self, _x: &State) -> State {
         State::zeros()
     }
+    /// Derivative `∂f/∂p_which` with respect to the system's parameter number `which` (for
+    /// the wheelset: 0 = Γ), so that a periodic-orbit problem can leave several free;
+    /// by default [`System::f_param`] for 0 and zero for the others.
+    fn dparam(&self, x: &State, which: usize) -> State {
+        if which == 0 {
+            self.f_param(x)
+        } else {
+            State::zeros()
+        }
+    }
 }
 
 /// The wheelset at a fixed reciprocal speed Γ (s⁻¹), in physical time.

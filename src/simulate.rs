@@ -2,10 +2,12 @@
 //! series a vehicle-dynamics engineer would record on a roller rig.
 
 use crate::config::Config;
-use crate::model::State;
-use crate::ode::{self, Stats, Wheelset};
-use crate::orbit::Sample;
+use crate::control::Control;
+use crate::model::{ParamError, Readable, State};
+use crate::ode::{self, OdeError, Stats, Wheelset};
+use crate::periodic::orbit::Sample;
 use serde::Serialize;
+use std::fmt;
 
 /// A simulated time series.
 #[derive(Debug, Clone, Serialize)]
@@ -25,43 +27,93 @@ pub struct TimeSeries {
     pub stats: Stats,
 }
 
+/// Why a simulation was refused or stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimulateError {
+    /// The parameter set is invalid.
+    Params(ParamError),
+    /// The speed is not a positive finite number.
+    Speed {
+        /// Requested speed (m/s).
+        speed: f64,
+    },
+    /// The duration is not a positive finite number.
+    Duration {
+        /// Requested duration (s).
+        duration: f64,
+    },
+    /// Fewer than two samples.
+    Samples {
+        /// Requested count.
+        samples: usize,
+    },
+    /// The control cancelled the simulation.
+    Cancelled {
+        /// Time reached (s).
+        time: f64,
+    },
+    /// The integration failed.
+    Integration {
+        /// Speed (m/s).
+        speed: f64,
+        /// Time of the last good sample (s).
+        time: f64,
+        /// The integrator's error.
+        source: OdeError,
+    },
+}
+
+impl fmt::Display for SimulateError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Params(e) => write!(f, "{e}"),
+            Self::Speed { speed } => write!(
+                f,
+                "speed {} m/s: must be a positive finite number",
+                Readable(*speed)
+            ),
+            Self::Duration { duration } => {
+                write!(f, "duration {duration} s: must be a positive finite number")
+            }
+            Self::Samples { samples } => write!(f, "samples {samples}: need at least 2"),
+            Self::Cancelled { time } => write!(f, "simulation cancelled at t = {time:.3} s"),
+            Self::Integration {
+                speed,
+                time,
+                source,
+            } => write!(
+                f,
+                "simulation at {} m/s failed after t = {time:.3} s: {source}",
+                Readable(*speed)
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SimulateError {}
+
 /// Simulates from `x0` at `speed` (m/s) for `duration` (s), returning `samples` samples. The
 /// Radau step is at most `T_ref/steps_per_period` with `T_ref = 2π/√h1` (the period of the
-/// undamped lateral oscillation, 1.95 s for the paper's values; the hunting period is longer), so accuracy matches the branch computation.
+/// undamped lateral oscillation, 1.95 s for the paper's values; the hunting period is longer),
+/// so accuracy matches the branch computation. `control` sees every sample and is asked
+/// before each one; a cancelled simulation is an error that says so.
 pub fn simulate_from(
     config: &Config,
     x0: &State,
     speed: f64,
     duration: f64,
     samples: usize,
-) -> Result<TimeSeries, String> {
-    simulate_from_until(config, x0, speed, duration, samples, &|| false)
-}
-
-/// [`simulate_from`], asking `cancelled()` before every sample; a cancelled simulation is an
-/// error that says so.
-pub fn simulate_from_until(
-    config: &Config,
-    x0: &State,
-    speed: f64,
-    duration: f64,
-    samples: usize,
-    cancelled: &dyn Fn() -> bool,
-) -> Result<TimeSeries, String> {
-    config.validate().map_err(|e| e.to_string())?;
+    mut control: impl Control<Sample>,
+) -> Result<TimeSeries, SimulateError> {
+    config.validate().map_err(SimulateError::Params)?;
     if !(speed.is_finite() && speed > 0.0) {
-        return Err(format!(
-            "speed {speed} m/s: must be a positive finite number",
-            speed = crate::model::Readable(speed)
-        ));
+        return Err(SimulateError::Speed { speed });
     }
     if !(duration.is_finite() && duration > 0.0) {
-        return Err(format!(
-            "duration {duration} s: must be a positive finite number"
-        ));
+        return Err(SimulateError::Duration { duration });
     }
     if samples < 2 {
-        return Err(format!("samples {samples}: need at least 2"));
+        return Err(SimulateError::Samples { samples });
     }
     let p = &config.wheelset;
     let gamma = p.gamma_from_speed(speed);
@@ -74,21 +126,22 @@ pub fn simulate_from_until(
     let mut out = Vec::with_capacity(samples);
     let mut x = *x0;
     out.push(Sample::new(0.0, &x));
+    control.observe(&out[0]);
     for i in 1..samples {
-        if cancelled() {
-            return Err(format!(
-                "simulation cancelled at t = {:.3} s",
-                (i - 1) as f64 * dt
-            ));
+        let time = (i - 1) as f64 * dt;
+        if control.cancelled() {
+            return Err(SimulateError::Cancelled { time });
         }
-        x = ode::integrate(&sys, &x, dt, sub, &mut stats).map_err(|e| {
-            format!(
-                "simulation at {speed} m/s failed after t = {:.3} s: {e}",
-                (i - 1) as f64 * dt,
-                speed = crate::model::Readable(speed)
-            )
+        x = ode::integrate(&sys, &x, dt, sub, &mut stats).map_err(|source| {
+            SimulateError::Integration {
+                speed,
+                time,
+                source,
+            }
         })?;
-        out.push(Sample::new(i as f64 * dt, &x));
+        let sample = Sample::new(i as f64 * dt, &x);
+        control.observe(&sample);
+        out.push(sample);
     }
     Ok(TimeSeries {
         speed,
@@ -101,20 +154,18 @@ pub fn simulate_from_until(
 }
 
 /// Simulates with the configuration's `simulation_*` settings from `z(0) = simulation_initial_z`
-/// (the other components zero).
-pub fn simulate(config: &Config) -> Result<TimeSeries, String> {
-    simulate_until(config, &|| false)
-}
-
-/// [`simulate`], asking `cancelled()` before every sample.
-pub fn simulate_until(config: &Config, cancelled: &dyn Fn() -> bool) -> Result<TimeSeries, String> {
+/// (the other components zero), with `control` as in [`simulate_from`].
+pub fn simulate(
+    config: &Config,
+    control: impl Control<Sample>,
+) -> Result<TimeSeries, SimulateError> {
     let b = &config.branch;
-    simulate_from_until(
+    simulate_from(
         config,
         &State::new(b.simulation_initial_z, 0.0, 0.0, 0.0),
         b.simulation_speed,
         b.simulation_duration,
         b.simulation_samples,
-        cancelled,
+        control,
     )
 }

@@ -2,9 +2,10 @@
 //! with Weber, closure, Floquet multipliers, direct simulation, and the near-invariants of the
 //! conical wheel.
 
+use hopf_wheelset::branch::at_speed::orbits_at_speed;
 use hopf_wheelset::config::Config;
 use hopf_wheelset::continuation::continued_branch;
-use hopf_wheelset::continuation::{orbits_at_speed, ContinuationBranch, EndReason};
+use hopf_wheelset::continuation::{ContinuationBranch, EndReason};
 use hopf_wheelset::hopf::analyse;
 use hopf_wheelset::model::{State, WheelsetParams};
 use hopf_wheelset::ode::{self, Stats, Wheelset};
@@ -24,7 +25,7 @@ fn setup(h3r: f64, p3r: f64) -> (Config, ContinuationBranch) {
     };
     c.branch.continuation_steps_per_period = c.branch.steps_per_period;
     let h = analyse(&c.wheelset).unwrap();
-    let b = continued_branch(&c, &h).unwrap();
+    let b = continued_branch(&c, &h, ()).unwrap();
     (c, b)
 }
 
@@ -37,7 +38,7 @@ fn continuation_and_weber_agree_where_both_converge() {
     for (h3r, p3r) in [(1.0, 0.0), (5.0, 0.2), (0.5, 0.0)] {
         let (c, b) = setup(h3r, p3r);
         let h = &b.hopf;
-        let w = weber::sweep(&c.wheelset, h, &c.branch, |_| {}).unwrap();
+        let w = weber::sweep(&c.wheelset, h, &c.branch, ()).unwrap();
         let vmax = w.points.last().unwrap().speed;
         let mats = weber::weber_matrices(&c.wheelset, h).unwrap();
         let mut checked = 0;
@@ -46,8 +47,9 @@ fn continuation_and_weber_agree_where_both_converge() {
             // condition z(0) = 0); both converge to 1e-11, so Γ and T agree to ≤ 1e-8 (the
             // issue's bound); measured ≈ 1e-13.
             let mut st = Stats::default();
-            let wp = weber::solve_epsilon(&c.wheelset, h, &mats, pt.epsilon, &c.branch, &mut st)
-                .unwrap();
+            let wp =
+                weber::solve_epsilon(&c.wheelset, h, &mats, pt.epsilon, &c.branch, &mut st, &())
+                    .unwrap();
             assert!(
                 rel(wp.gamma, pt.gamma) < 1e-8,
                 "Gamma at eps {}",
@@ -155,7 +157,7 @@ fn long_simulation_settles_on_the_stable_orbit() {
     let v0 = b.hopf.critical_speed;
     for ratio in [2.0, 2.8] {
         let v = ratio * v0;
-        let o = &orbits_at_speed(&c, &b, v, 0).unwrap()[0];
+        let o = &orbits_at_speed(&b, v, 0).unwrap()[0];
         assert!(o.stable);
         // start at 70 % of the orbit and run until |μ|^N < 1e-7
         let m = o.floquet_multiplier.norm();
@@ -165,7 +167,7 @@ fn long_simulation_settles_on_the_stable_orbit() {
         // 2000 samples per period: linear interpolation of crossings good to 1e-8 of T,
         // the sampled maximum to (π/2000)²/2 ≈ 1.2e-6 of the amplitude
         let n = (periods as usize) * 2000;
-        let ts = simulate_from(&c, &x0, v, duration, n + 1).unwrap();
+        let ts = simulate_from(&c, &x0, v, duration, n + 1, ()).unwrap();
         let (t, a) = settled(&ts.samples, 10);
         assert!(rel(t, o.period) < 1e-4, "T {t} vs {}", o.period);
         assert!(
@@ -213,7 +215,7 @@ fn orbits_at_speed_answers_on_the_branch_and_refuses_off_it() {
     let (c, b) = setup(1.0, 0.0);
     let v0 = b.hopf.critical_speed;
     // beyond Weber's reach (V/V0 ≈ 1.2), up to 3 V0
-    let o = &orbits_at_speed(&c, &b, 2.5 * v0, 16).unwrap();
+    let o = &orbits_at_speed(&b, 2.5 * v0, 16).unwrap();
     assert_eq!(o.len(), 1);
     assert!(o[0].stable && o[0].samples.len() == 16 && o[0].residual < 1e-12);
     for (v, words) in [
@@ -221,7 +223,7 @@ fn orbits_at_speed_answers_on_the_branch_and_refuses_off_it() {
         (3.5 * v0, "continued branch covers"),
         (f64::NAN, "positive finite"),
     ] {
-        let e = orbits_at_speed(&c, &b, v, 0).unwrap_err();
+        let e = orbits_at_speed(&b, v, 0).unwrap_err().to_string();
         assert!(e.contains(words), "{v}: {e}");
     }
     // a subcritical wheelset (p3 beyond the bound (76)): unstable orbits below V0
@@ -229,8 +231,8 @@ fn orbits_at_speed_answers_on_the_branch_and_refuses_off_it() {
     sub.wheelset.p3 = 4000.0;
     let h = analyse(&sub.wheelset).unwrap();
     assert!(!h.supercritical);
-    let bs = continued_branch(&sub, &h).unwrap();
-    let o = &orbits_at_speed(&sub, &bs, 0.9 * v0, 0).unwrap()[0];
+    let bs = continued_branch(&sub, &h, ()).unwrap();
+    let o = &orbits_at_speed(&bs, 0.9 * v0, 0).unwrap()[0];
     assert!(!o.stable && o.floquet_multiplier.re > 1.0);
 }
 
@@ -249,7 +251,8 @@ fn a_disturbance_decays_below_v0_and_grows_above_it() {
     };
     for (ratio, grows) in [(0.9, false), (1.1, true)] {
         let v = ratio * h.critical_speed;
-        let ts = simulate_from(&c, &State::new(0.05, 0.0, 0.0, 0.0), v, 5000.0, 50_001).unwrap();
+        let ts =
+            simulate_from(&c, &State::new(0.05, 0.0, 0.0, 0.0), v, 5000.0, 50_001, ()).unwrap();
         let (start, end) = (envelope(&ts, 0.0, 20.0), envelope(&ts, 4980.0, 5000.0));
         let mu = h.mu_at_speed(v);
         let predicted = (h.alpha_prime * mu * 4980.0).exp();
@@ -283,7 +286,7 @@ fn the_fast_default_branch_agrees_with_a_tight_run_to_its_stated_accuracy() {
         };
         assert_eq!(c.branch.continuation_steps_per_period, 100);
         let h = analyse(&c.wheelset).unwrap();
-        let b = continued_branch(&c, &h).unwrap();
+        let b = continued_branch(&c, &h, ()).unwrap();
         let mut tight = c;
         tight.branch.steps_per_period = 800;
         // Newton on (44): the chord iteration from M alone does not reach ε ≈ 0.4 cold
@@ -302,7 +305,7 @@ fn the_fast_default_branch_agrees_with_a_tight_run_to_its_stated_accuracy() {
             worst_close = worst_close.max((fine - s).norm() / s.norm());
             assert!((pt.multipliers[0] - 1.0).norm() < 1e-6);
             if pt.speed >= 1.05 * h.critical_speed {
-                let o = hopf_wheelset::orbit::solve_orbit(
+                let o = hopf_wheelset::periodic::solve_orbit(
                     &tight, &h, pt.gamma, pt.speed, &s, pt.period, 0,
                 )
                 .unwrap();
@@ -319,6 +322,7 @@ fn the_fast_default_branch_agrees_with_a_tight_run_to_its_stated_accuracy() {
                     pt.epsilon,
                     &tight.branch,
                     &mut Stats::default(),
+                    &(),
                 )
                 .unwrap();
                 worst_gamma = worst_gamma.max(rel(pt.gamma, w.gamma));
@@ -363,7 +367,7 @@ fn every_speed_of_a_subcritical_branch_has_its_orbit_and_it_is_weber_s() {
     c.wheelset.p3 = 4000.0; // beyond the bound (76): subcritical
     let h = analyse(&c.wheelset).unwrap();
     assert!(!h.supercritical);
-    let b = continued_branch(&c, &h).unwrap();
+    let b = continued_branch(&c, &h, ()).unwrap();
     let (lo, hi) = (b.points.last().unwrap().speed, b.points[0].speed);
     assert!(
         lo < 0.7 * h.critical_speed,
@@ -371,7 +375,7 @@ fn every_speed_of_a_subcritical_branch_has_its_orbit_and_it_is_weber_s() {
     );
     for k in 1..200 {
         let v = hi + (lo - hi) * k as f64 / 200.0;
-        let o = orbits_at_speed(&c, &b, v, 0).unwrap_or_else(|e| panic!("{v} m/s: {e}"));
+        let o = orbits_at_speed(&b, v, 0).unwrap_or_else(|e| panic!("{v} m/s: {e}"));
         assert_eq!(o.len(), 1, "{v} m/s: one orbit (the branch has no fold)");
         let o = &o[0];
         assert!(rel(o.gamma, c.wheelset.gamma_from_speed(v)) < 1e-14);
@@ -393,8 +397,7 @@ fn every_speed_of_a_subcritical_branch_has_its_orbit_and_it_is_weber_s() {
     }
     // exactly at a branch point both neighbouring segments are tried: one orbit, that point's
     for pt in &b.points[1..b.points.len() - 1] {
-        let o =
-            orbits_at_speed(&c, &b, pt.speed, 0).unwrap_or_else(|e| panic!("{}: {e}", pt.speed));
+        let o = orbits_at_speed(&b, pt.speed, 0).unwrap_or_else(|e| panic!("{}: {e}", pt.speed));
         assert_eq!(o.len(), 1, "at the branch point {} m/s", pt.speed);
         // the branch points come from 100 steps per period, whose Hopf point lies 5.05e-7·Γ0
         // from the 400-step one (measured, benches/README.md): at a relative distance r from
@@ -408,10 +411,10 @@ fn every_speed_of_a_subcritical_branch_has_its_orbit_and_it_is_weber_s() {
     }
     // a second method for the same orbits: Weber's points (converged up to ε ≈ 0.12 here), to
     // the conditioning tol·Γ0/|μ| of the fixed-speed problem (as for the supercritical cases)
-    let wb = weber::sweep(&c.wheelset, &h, &c.branch, |_| {}).unwrap();
+    let wb = weber::sweep(&c.wheelset, &h, &c.branch, ()).unwrap();
     assert!(wb.points.len() >= 2);
     for pt in &wb.points {
-        let o = &orbits_at_speed(&c, &b, pt.speed, 0).unwrap()[0];
+        let o = &orbits_at_speed(&b, pt.speed, 0).unwrap()[0];
         let tol = 1e-9f64.max(c.branch.weber_tolerance * h.gamma0 / pt.mu.abs());
         // T − T0 ∝ amplitude² at a fixed speed: the period inherits twice the amplitude's
         // relative uncertainty, times its own relative change |T − T0|/T0
@@ -443,7 +446,7 @@ fn orbits_between_v0_and_the_first_branch_point_follow_l1() {
         let mut c = Config::default();
         c.wheelset.p3 = p3;
         let h = analyse(&c.wheelset).unwrap();
-        let b = continued_branch(&c, &h).unwrap();
+        let b = continued_branch(&c, &h, ()).unwrap();
         let side = if h.supercritical { 1.0 } else { -1.0 };
         let first = (b.points[0].speed / h.critical_speed - 1.0).abs();
         for r in [3e-8, 1e-7, 1e-6, 1e-5] {
@@ -452,7 +455,7 @@ fn orbits_between_v0_and_the_first_branch_point_follow_l1() {
                 "{r} is before the first branch point ({first:e})"
             );
             let v = h.critical_speed * (1.0 + side * r);
-            let o = orbits_at_speed(&c, &b, v, 0).unwrap_or_else(|e| panic!("p3 {p3} r {r}: {e}"));
+            let o = orbits_at_speed(&b, v, 0).unwrap_or_else(|e| panic!("p3 {p3} r {r}: {e}"));
             let o = &o[0];
             let mu = o.gamma - h.gamma0;
             let est = h.lateral_amplitude_per_epsilon * (mu / h.eta0).sqrt();
@@ -466,7 +469,7 @@ fn orbits_between_v0_and_the_first_branch_point_follow_l1() {
         }
         // within 1e-8 of V0 the answer is a refusal with the l1 estimate, not a wrong orbit
         let v = h.critical_speed * (1.0 + side * 3e-9);
-        let e = orbits_at_speed(&c, &b, v, 0).unwrap_err();
+        let e = orbits_at_speed(&b, v, 0).unwrap_err().to_string();
         assert!(
             e.contains("too small to resolve") && e.contains("estimate"),
             "{e}"

@@ -114,7 +114,7 @@ proptest! {
                     let r = a0 * h.c - h.c * num_complex::Complex64::new(0.0, h.beta);
                     prop_assert!(r.norm() <= 1e-8 * a0.norm() * h.c.norm());
                     // a sweep either converges or says where it stopped; it never panics
-                    let b = hopf_wheelset::weber::sweep(&c.wheelset, &h, &c.branch, |_| {});
+                    let b = hopf_wheelset::weber::sweep(&c.wheelset, &h, &c.branch, ());
                     if let Ok(b) = b {
                         prop_assert!(b.points.iter().all(|p| p.converged));
                         prop_assert!(b.points.len() == 3 || b.stopped.is_some());

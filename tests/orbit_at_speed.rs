@@ -2,12 +2,20 @@
 //! discrete Radau flow) against Weber's branch — two methods for the same orbit — and the
 //! refusals of requests outside the branch.
 
+use hopf_wheelset::branch::at_speed::orbits_at_speed;
 use hopf_wheelset::config::Config;
 use hopf_wheelset::hopf::analyse;
 use hopf_wheelset::model::{Mat4, State, WheelsetParams};
 use hopf_wheelset::ode::{self, Stats, Wheelset};
-use hopf_wheelset::orbit::{floquet_multipliers, orbit_at_speed};
+use hopf_wheelset::orbit::{floquet_multipliers, Orbit};
 use hopf_wheelset::weber::{self, Branch};
+
+/// The orbit at `speed` (m/s) from Weber's branch (the first, if several), or the refusal as text.
+fn orbit_at_speed(b: &Branch, speed: f64, samples: usize) -> Result<Orbit, String> {
+    orbits_at_speed(b, speed, samples)
+        .map(|o| o.into_iter().next().expect("an answer has an orbit"))
+        .map_err(|e| e.to_string())
+}
 
 fn setup(h3r: f64, p3r: f64) -> (Config, Branch) {
     let c = Config {
@@ -15,7 +23,7 @@ fn setup(h3r: f64, p3r: f64) -> (Config, Branch) {
         ..Config::default()
     };
     let h = analyse(&c.wheelset).unwrap();
-    let b = weber::sweep(&c.wheelset, &h, &c.branch, |_| {}).unwrap();
+    let b = weber::sweep(&c.wheelset, &h, &c.branch, ()).unwrap();
     (c, b)
 }
 
@@ -28,7 +36,7 @@ fn shooting_at_a_weber_speed_reproduces_weber_s_orbit() {
     for (h3r, p3r) in [(1.0, 0.0), (5.0, 0.2), (0.5, 0.0)] {
         let (c, b) = setup(h3r, p3r);
         for pt in b.points.iter().step_by(4) {
-            let o = orbit_at_speed(&c, &b, pt.speed, 0).unwrap();
+            let o = orbit_at_speed(&b, pt.speed, 0).unwrap();
             // Same Γ by construction (to the round-off of V ↔ Γ). Both solve the same discrete
             // problem; Weber stops when closure and update are below 1e-11; measured ≤ 1e-13
             // on T. At fixed Γ the amplitude is ill-conditioned near onset (max|z|² ∝ μ):
@@ -109,8 +117,8 @@ fn monodromy_of_the_discrete_flow_matches_finite_differences() {
 
 #[test]
 fn samples_cover_one_period_from_the_initial_state() {
-    let (c, b) = setup(1.0, 0.0);
-    let o = orbit_at_speed(&c, &b, 3.4, 64).unwrap();
+    let (_, b) = setup(1.0, 0.0);
+    let o = orbit_at_speed(&b, 3.4, 64).unwrap();
     assert_eq!(o.samples.len(), 64);
     assert_eq!(o.samples[0].z, o.initial_state[0]);
     let dt = o.period / 64.0;
@@ -127,7 +135,7 @@ fn samples_cover_one_period_from_the_initial_state() {
 
 #[test]
 fn requests_outside_the_branch_are_refused_with_the_reason() {
-    let (c, b) = setup(1.0, 0.0);
+    let (_, b) = setup(1.0, 0.0);
     let v0 = b.hopf.critical_speed;
     let vmax = b.points.last().unwrap().speed;
     let cases: [(f64, usize, &str); 9] = [
@@ -142,12 +150,12 @@ fn requests_outside_the_branch_are_refused_with_the_reason() {
         (3.4, 10_000_000, "samples"),
     ];
     for (v, n, words) in cases {
-        let e = orbit_at_speed(&c, &b, v, n).unwrap_err();
+        let e = orbit_at_speed(&b, v, n).unwrap_err();
         assert!(e.contains(words), "{v} m/s, {n}: {e}");
     }
     // just above V0 and at the last point: answered
-    assert!(orbit_at_speed(&c, &b, v0 * 1.0001, 0).is_ok());
-    assert!(orbit_at_speed(&c, &b, vmax, 0).is_ok());
+    assert!(orbit_at_speed(&b, v0 * 1.0001, 0).is_ok());
+    assert!(orbit_at_speed(&b, vmax, 0).is_ok());
 }
 
 #[test]
@@ -208,18 +216,18 @@ fn near_onset_shooting_from_weber_s_branch_agrees_with_the_continued_branch() {
     // points, and the continued branch (from the Hopf point, fixed-ε sections). At a relative
     // distance r from V0 a relative miss δ in Γ moves the amplitude by δ/(2r); both routes
     // resolve Γ to about 1e-12, hence 3e-12/r (plus 1e-8 for the rest).
-    use hopf_wheelset::continuation::{continued_branch, orbits_at_speed};
+    use hopf_wheelset::continuation::continued_branch;
     for p3 in [0.0, 4000.0] {
         let mut c = Config::default();
         c.wheelset.p3 = p3;
         let h = analyse(&c.wheelset).unwrap();
-        let wb = weber::sweep(&c.wheelset, &h, &c.branch, |_| {}).unwrap();
-        let cb = continued_branch(&c, &h).unwrap();
+        let wb = weber::sweep(&c.wheelset, &h, &c.branch, ()).unwrap();
+        let cb = continued_branch(&c, &h, ()).unwrap();
         let side = if h.supercritical { 1.0 } else { -1.0 };
         for r in [1e-6, 1e-5, 1e-4] {
             let v = h.critical_speed * (1.0 + side * r);
-            let a = orbit_at_speed(&c, &wb, v, 0).unwrap_or_else(|e| panic!("p3 {p3} r {r}: {e}"));
-            let b = &orbits_at_speed(&c, &cb, v, 0).unwrap()[0];
+            let a = orbit_at_speed(&wb, v, 0).unwrap_or_else(|e| panic!("p3 {p3} r {r}: {e}"));
+            let b = &orbits_at_speed(&cb, v, 0).unwrap()[0];
             let tol = 3e-12 / r + 1e-8;
             assert!(
                 rel(a.lateral_amplitude, b.lateral_amplitude) < tol,

@@ -399,7 +399,7 @@ fn a_sweep_or_simulation_that_blows_up_stops_with_a_clear_status() {
     c.validate().unwrap();
     let h = analyse(&c.wheelset).unwrap();
     assert!(!h.supercritical, "softening rail: subcritical");
-    let b = hopf_wheelset::weber::sweep(&c.wheelset, &h, &c.branch, |_| {}).unwrap();
+    let b = hopf_wheelset::weber::sweep(&c.wheelset, &h, &c.branch, ()).unwrap();
     let stop = b.stopped.expect("the sweep must stop");
     assert!(
         matches!(stop.reason, hopf_wheelset::weber::Failure::Integration(_)),
@@ -418,8 +418,10 @@ fn a_sweep_or_simulation_that_blows_up_stops_with_a_clear_status() {
         3.0,
         100.0,
         101,
+        (),
     )
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("failed after t ="), "{e}");
     // and through the CLI: exit 0 with the points that converged (none here), the reason as
     // the table's last line, and for JSON as `stopped` with a note on stderr

@@ -13,7 +13,7 @@ const CASES: [(f64, f64); 6] = WheelsetParams::PAPER_CASES;
 fn branch(h3r: f64, p3r: f64, settings: &BranchSettings) -> (WheelsetParams, HopfPoint, Branch) {
     let p = WheelsetParams::paper_case(h3r, p3r);
     let h = analyse(&p).unwrap();
-    let b = weber::sweep(&p, &h, settings, |_| {}).unwrap();
+    let b = weber::sweep(&p, &h, settings, ()).unwrap();
     (p, h, b)
 }
 
@@ -146,8 +146,8 @@ fn small_epsilon_branch_follows_the_first_lyapunov_coefficient() {
         let m = weber::weber_matrices(&p, &h).unwrap();
         let mut st = Stats::default();
         let (e1, e2) = (0.01, 0.02);
-        let a = weber::solve_epsilon(&p, &h, &m, e1, &settings, &mut st).unwrap();
-        let b = weber::solve_epsilon(&p, &h, &m, e2, &settings, &mut st).unwrap();
+        let a = weber::solve_epsilon(&p, &h, &m, e1, &settings, &mut st, &()).unwrap();
+        let b = weber::solve_epsilon(&p, &h, &m, e2, &settings, &mut st, &()).unwrap();
         let extrap = |y1: f64, y2: f64| (e2 * e2 * y1 - e1 * e1 * y2) / (e2 * e2 - e1 * e1);
         let eta = extrap(a.mu / (e1 * e1), b.mu / (e2 * e2));
         assert!(
@@ -269,14 +269,14 @@ fn newton_acceleration_extends_the_converged_range_and_finds_the_same_orbits() {
     };
     let mut st = Stats::default();
     // where both converge they find the same fixed point of (44)
-    let a = weber::solve_epsilon(&p, &h, &m, 0.3, &chord, &mut st).unwrap();
-    let b = weber::solve_epsilon(&p, &h, &m, 0.3, &newton, &mut st).unwrap();
+    let a = weber::solve_epsilon(&p, &h, &m, 0.3, &chord, &mut st, &()).unwrap();
+    let b = weber::solve_epsilon(&p, &h, &m, 0.3, &newton, &mut st, &()).unwrap();
     assert!(b.iterations < a.iterations);
     assert!(((a.gamma - b.gamma) / a.gamma).abs() < 1e-10);
     assert!(((a.period - b.period) / a.period).abs() < 1e-10);
     // beyond the chord method's reach (it diverges at ε = 0.7 for this case)
-    assert!(weber::solve_epsilon(&p, &h, &m, 1.5, &chord, &mut st).is_err());
-    let far = weber::solve_epsilon(&p, &h, &m, 1.5, &newton, &mut st).unwrap();
+    assert!(weber::solve_epsilon(&p, &h, &m, 1.5, &chord, &mut st, &()).is_err());
+    let far = weber::solve_epsilon(&p, &h, &m, 1.5, &newton, &mut st, &()).unwrap();
     assert!(far.speed / h.critical_speed > 1.5 && far.iterations <= 12);
     // and it is the orbit Newton shooting finds at that speed
     let s = State::from_row_slice(&far.initial_state);
@@ -292,41 +292,42 @@ fn newton_acceleration_extends_the_converged_range_and_finds_the_same_orbits() {
 fn a_cancelled_sweep_or_continuation_stops_at_once_and_keeps_its_points() {
     // The node cancels a superseded computation through the `cancelled` hook: asked before
     // every iteration of (44) and every continuation step. Cancel after 3 observed points.
-    use hopf_wheelset::continuation::{continued_branch_until, EndReason};
+    use hopf_wheelset::continuation::{continued_branch, EndReason};
+    use hopf_wheelset::control::{cancel_when, Hooks};
     use std::cell::Cell;
     let p = WheelsetParams::paper();
     let h = analyse(&p).unwrap();
     let settings = BranchSettings::default();
     let seen = Cell::new(0usize);
-    let b = weber::sweep_until(&p, &h, &settings, |_| seen.set(seen.get() + 1), &|| {
-        seen.get() >= 3
-    })
-    .unwrap();
+    let control = Hooks::new(|_: &_| seen.set(seen.get() + 1), || seen.get() >= 3);
+    let b = weber::sweep(&p, &h, &settings, control).unwrap();
     assert_eq!(b.points.len(), 3);
     let stop = b.stopped.as_ref().unwrap();
     assert!(matches!(stop.reason, Failure::Cancelled));
     assert!(stop.to_string().contains("cancelled"), "{stop}");
     // the points before the cancellation are those of the full sweep, bit for bit
-    let full = weber::sweep(&p, &h, &settings, |_| {}).unwrap();
+    let full = weber::sweep(&p, &h, &settings, ()).unwrap();
     for (a, f) in b.points.iter().zip(&full.points) {
         assert_eq!(a.gamma, f.gamma);
         assert_eq!(a.lateral_amplitude, f.lateral_amplitude);
     }
     let cfg = hopf_wheelset::config::Config::default();
     let seen = Cell::new(0usize);
-    let c = continued_branch_until(&cfg, &h, |_| seen.set(seen.get() + 1), &|| seen.get() >= 5)
-        .unwrap();
+    let control = Hooks::new(|_: &_| seen.set(seen.get() + 1), || seen.get() >= 5);
+    let c = continued_branch(&cfg, &h, control).unwrap();
     assert_eq!(c.points.len(), 5);
     assert_eq!(c.end, EndReason::Cancelled);
     // cancelled before it starts: nothing computed, no error
-    let c = continued_branch_until(&cfg, &h, |_| {}, &|| true).unwrap();
+    let c = continued_branch(&cfg, &h, cancel_when(|| true)).unwrap();
     assert!(c.points.is_empty() && c.end == EndReason::Cancelled);
     // the simulation: cancelled after 10 samples, it says so
     let n = Cell::new(0usize);
-    let e = hopf_wheelset::simulate::simulate_until(&cfg, &|| {
+    let control = cancel_when(|| {
         n.set(n.get() + 1);
         n.get() > 10
-    })
-    .unwrap_err();
+    });
+    let e = hopf_wheelset::simulate::simulate(&cfg, control)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("simulation cancelled at t = "), "{e}");
 }

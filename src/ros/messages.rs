@@ -14,6 +14,33 @@ use crate::weber;
 use ros2_client::Message;
 use serde::{Deserialize, Serialize};
 
+/// An orbit message (`$ty`) from the core's one orbit record `$o`
+/// ([`crate::periodic::orbit::OrbitSummary`]): the fields every orbit message shares, then the
+/// message's own `{ … }`.
+macro_rules! from_summary {
+    ($ty:ident, $o:expr, { $($own:tt)* }) => {{
+        let o: &crate::periodic::orbit::OrbitSummary = $o;
+        $ty {
+            epsilon: o.epsilon,
+            gamma: o.gamma,
+            gamma_ratio: o.gamma_ratio,
+            speed: o.speed,
+            period: o.period,
+            lateral_amplitude: o.lateral_amplitude,
+            lateral_velocity_amplitude: o.lateral_velocity_amplitude,
+            yaw_amplitude: o.yaw_amplitude,
+            yaw_rate_amplitude: o.yaw_rate_amplitude,
+            iterations: u32::try_from(o.iterations).unwrap_or(u32::MAX),
+            residual: o.residual,
+            floquet_multiplier: cx(o.floquet_multiplier),
+            multipliers: o.multipliers.map(cx),
+            stable: o.stable,
+            initial_state: o.initial_state,
+            $($own)*
+        }
+    }};
+}
+
 /// ROS package name of the interfaces.
 pub const PACKAGE: &str = "hopf_wheelset_msgs";
 
@@ -260,32 +287,17 @@ impl BranchPoint {
     /// The message for point number `index` of a sweep, with the orbit's Floquet multipliers
     /// and stability.
     pub fn new(header: Header, revision: u32, index: usize, p: &weber::BranchPoint) -> Self {
-        Self {
+        from_summary!(Self, &p.orbit, {
             header,
             parameters_revision: revision,
             index: u32::try_from(index).unwrap_or(u32::MAX),
-            epsilon: p.epsilon,
             mu: p.mu,
-            gamma: p.gamma,
-            gamma_ratio: p.gamma_ratio,
-            speed: p.speed,
-            period: p.period,
-            lateral_amplitude: p.lateral_amplitude,
-            lateral_velocity_amplitude: p.lateral_velocity_amplitude,
-            yaw_amplitude: p.yaw_amplitude,
-            yaw_rate_amplitude: p.yaw_rate_amplitude,
-            iterations: u32::try_from(p.iterations).unwrap_or(u32::MAX),
             converged: p.converged,
-            residual: p.residual,
             contraction_rate: p.contraction_rate,
-            floquet_multiplier: cx(p.floquet_multiplier),
-            multipliers: p.multipliers.map(cx),
-            stable: p.stable,
-            initial_state: p.initial_state,
             w: p.w,
             eta: p.eta,
             p_correction: p.p_correction,
-        }
+        })
     }
 }
 
@@ -387,27 +399,12 @@ fn cx(z: num_complex::Complex64) -> Complex {
 
 impl From<&continuation::ContinuationPoint> for ContinuationPoint {
     fn from(p: &continuation::ContinuationPoint) -> Self {
-        Self {
-            epsilon: p.epsilon,
+        from_summary!(Self, &p.orbit, {
             mu: p.mu,
-            gamma: p.gamma,
-            gamma_ratio: p.gamma_ratio,
-            speed: p.speed,
-            period: p.period,
-            lateral_amplitude: p.lateral_amplitude,
-            lateral_velocity_amplitude: p.lateral_velocity_amplitude,
-            yaw_amplitude: p.yaw_amplitude,
-            yaw_rate_amplitude: p.yaw_rate_amplitude,
-            iterations: u32::try_from(p.iterations).unwrap_or(u32::MAX),
             converged: p.converged,
-            residual: p.residual,
-            floquet_multiplier: cx(p.floquet_multiplier),
-            multipliers: p.multipliers.map(cx),
-            stable: p.stable,
-            initial_state: p.initial_state,
             step: p.step,
             tangent_gamma: p.tangent_gamma,
-        }
+        })
     }
 }
 
@@ -489,7 +486,7 @@ impl ContinuedBranch {
             special_points: b.special_points.iter().map(SpecialPoint::from).collect(),
             end: json_name(&b.end),
             end_detail: match &b.end {
-                continuation::EndReason::StepTooSmall(why) => why.clone(),
+                continuation::EndReason::StepTooSmall(why) => why.to_string(),
                 _ => String::new(),
             },
             steps_tried: u32::try_from(b.steps_tried).unwrap_or(u32::MAX),
@@ -591,24 +588,9 @@ impl Message for Orbit {}
 
 impl From<&orbit::Orbit> for Orbit {
     fn from(o: &orbit::Orbit) -> Self {
-        Self {
-            speed: o.speed,
-            gamma: o.gamma,
-            gamma_ratio: o.gamma_ratio,
-            epsilon: o.epsilon,
-            period: o.period,
-            lateral_amplitude: o.lateral_amplitude,
-            lateral_velocity_amplitude: o.lateral_velocity_amplitude,
-            yaw_amplitude: o.yaw_amplitude,
-            yaw_rate_amplitude: o.yaw_rate_amplitude,
-            floquet_multiplier: cx(o.floquet_multiplier),
-            multipliers: o.multipliers.map(cx),
-            stable: o.stable,
-            initial_state: o.initial_state,
-            iterations: u32::try_from(o.iterations).unwrap_or(u32::MAX),
-            residual: o.residual,
+        from_summary!(Self, &o.orbit, {
             samples: o.samples.iter().map(Sample::from).collect(),
-        }
+        })
     }
 }
 
@@ -668,7 +650,9 @@ mod tests {
             "max_speed_ratio"
         );
         assert_eq!(
-            json_name(&continuation::EndReason::StepTooSmall("x".into())),
+            json_name(&continuation::EndReason::StepTooSmall(
+                continuation::StepFailure::SingularTangent
+            )),
             "step_too_small"
         );
     }

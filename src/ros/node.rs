@@ -26,6 +26,7 @@ use super::messages::{
 };
 use super::param_services;
 use super::params::{self, Bridge, Job};
+use crate::branch::at_speed;
 use crate::config::Config;
 use crate::continuation;
 use crate::hopf;
@@ -349,18 +350,15 @@ async fn worker(
             let mut index = 0usize;
             // a newer parameter set cancels the sweep between two iterations of (44)
             let superseded = || b.latest_revision() != job.revision;
-            weber::sweep_until(
-                &job.config.wheelset,
-                &h,
-                &job.config.branch,
-                |p| {
-                    if !superseded() {
-                        let _ = tx.send(BranchPoint::new(Header::now(), job.revision, index, p));
-                    }
-                    index += 1;
-                },
-                &superseded,
-            )
+            let stream = |p: &weber::BranchPoint| {
+                if !superseded() {
+                    let _ = tx.send(BranchPoint::new(Header::now(), job.revision, index, p));
+                }
+                index += 1;
+            };
+            let control = crate::control::Hooks::new(stream, &superseded);
+            weber::sweep(&job.config.wheelset, &h, &job.config.branch, control)
+                .map_err(|e| e.to_string())
         })
         .await
         .unwrap_or_else(|e| Err(format!("the branch computation panicked: {e}")));
@@ -436,7 +434,9 @@ async fn update_orbit_source(
     let b = Arc::clone(bridge);
     let continued = tokio::task::spawn_blocking(move || {
         let superseded = || b.latest_revision() != job.revision;
-        crate::continuation::continued_branch_until(&job.config, &hopf, |_| {}, &superseded)
+        let control = crate::control::cancel_when(superseded);
+        crate::continuation::continued_branch(&job.config, &hopf, control)
+            .map_err(|e| e.to_string())
     })
     .await
     .unwrap_or_else(|e| Err(format!("the continuation panicked: {e}")));
@@ -487,7 +487,8 @@ async fn publish_time_series(
     let b = Arc::clone(bridge);
     let revision = job.revision;
     let sim = tokio::task::spawn_blocking(move || {
-        simulate::simulate_until(&cfg, &|| b.latest_revision() != revision)
+        let control = crate::control::cancel_when(|| b.latest_revision() != revision);
+        simulate::simulate(&cfg, control).map_err(|e| e.to_string())
     })
     .await
     .unwrap_or_else(|e| Err(format!("the simulation panicked: {e}")));
@@ -565,9 +566,9 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
         0
     } else {
         // as many samples as fit one unfragmented answer, for however many orbits there are
-        match continuation::orbits_at_speed(&c.job.config, branch, req.speed, 0) {
+        match at_speed::orbits_at_speed(branch, req.speed, 0) {
             Ok(o) => asked.min(samples_that_fit(o.len())),
-            Err(e) => return GetOrbitResponse::failure(rev, e),
+            Err(e) => return GetOrbitResponse::failure(rev, e.to_string()),
         }
     };
     let capped = if asked > n {
@@ -575,8 +576,8 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
     } else {
         String::new()
     };
-    match continuation::orbits_at_speed(&c.job.config, branch, req.speed, n) {
-        Err(e) => GetOrbitResponse::failure(rev, e),
+    match at_speed::orbits_at_speed(branch, req.speed, n) {
+        Err(e) => GetOrbitResponse::failure(rev, e.to_string()),
         Ok(orbits) => GetOrbitResponse {
             success: true,
             message: format!(
@@ -707,7 +708,7 @@ mod tests {
         use crate::config::limits::MAX_SERVICE_REPLY_BYTES;
         let cfg = crate::config::Config::default();
         let h = hopf::analyse(&cfg.wheelset).unwrap();
-        let b = crate::continuation::continued_branch(&cfg, &h).unwrap();
+        let b = crate::continuation::continued_branch(&cfg, &h, ()).unwrap();
         let cur = Current {
             job: Job {
                 revision: 3,

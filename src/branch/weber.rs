@@ -16,11 +16,13 @@
 //! `u_{j+1} = u_j + M⁻¹ [−ε⁻³ F(u_j); pᵀw_j]`, `u = (w, η, P)`, started from (42).
 
 use crate::config::BranchSettings;
+use crate::control::Control;
 use crate::hopf::{CVec4, HopfPoint};
 use crate::model::{Mat4, State, WheelsetParams};
 use crate::ode::{OdeError, Stats};
-use crate::orbit::{self, Amplitudes};
-use nalgebra::{Matrix4, SMatrix, SVector};
+use crate::periodic::orbit::{extends_summary, Amplitudes, OrbitSummary, Solved};
+use crate::periodic::problem::{EvalError, OrbitProblem, Parameter};
+use nalgebra::{DVector, Matrix4, SMatrix, SVector};
 use num_complex::Complex64 as C64;
 use serde::Serialize;
 use std::fmt;
@@ -69,8 +71,33 @@ fn divided_difference(a: C64, b: C64) -> C64 {
     }
 }
 
+/// Why the linear data of Weber's method could not be built.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WeberError {
+    /// The eigenvector matrix of `A⁰` is singular (Hopf condition (i) fails).
+    SingularEigenvectors,
+    /// The bordered matrix `M` of (41) is singular.
+    SingularBorderedMatrix,
+}
+
+impl fmt::Display for WeberError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            WeberError::SingularEigenvectors => {
+                "eigenvector matrix of A0 is singular (Hopf condition (i) fails)"
+            }
+            WeberError::SingularBorderedMatrix => "the bordered matrix M of (41) is singular",
+        })
+    }
+}
+
+impl std::error::Error for WeberError {}
+
 /// Builds `Φ(2π)`, `M1`, `M2`, `M3`, `p` and `M` at the Hopf point.
-pub fn weber_matrices(params: &WheelsetParams, hopf: &HopfPoint) -> Result<WeberMatrices, String> {
+pub fn weber_matrices(
+    params: &WheelsetParams,
+    hopf: &HopfPoint,
+) -> Result<WeberMatrices, WeberError> {
     let a0 = params.linear_matrix(hopf.gamma0);
     let t0 = hopf.period0;
     // eigenvectors of A⁰ (unit length for conditioning)
@@ -91,9 +118,7 @@ pub fn weber_matrices(params: &WheelsetParams, hopf: &HopfPoint) -> Result<Weber
         let n = vec.norm();
         v.set_column(j, &(vec / C64::new(n, 0.0)));
     }
-    let vinv = v
-        .try_inverse()
-        .ok_or("eigenvector matrix of A0 is singular (Hopf condition (i) fails)")?;
+    let vinv = v.try_inverse().ok_or(WeberError::SingularEigenvectors)?;
     let e: Vec<C64> = hopf.eigenvalues.iter().map(|l| (*l * t0).exp()).collect();
     let phi_c =
         v * Matrix4::from_diagonal(&SVector::<C64, 4>::from_iterator(e.iter().copied())) * vinv;
@@ -123,9 +148,7 @@ pub fn weber_matrices(params: &WheelsetParams, hopf: &HopfPoint) -> Result<Weber
     for k in 0..4 {
         m[(5, k)] = -p[k];
     }
-    let m_inv = m
-        .try_inverse()
-        .ok_or("the bordered matrix M of (41) is singular")?;
+    let m_inv = m.try_inverse().ok_or(WeberError::SingularBorderedMatrix)?;
     Ok(WeberMatrices {
         phi,
         m1,
@@ -140,51 +163,56 @@ pub fn weber_matrices(params: &WheelsetParams, hopf: &HopfPoint) -> Result<Weber
 /// One converged point of the branch.
 #[derive(Debug, Clone, Serialize)]
 pub struct BranchPoint {
-    /// Amplitude parameter ε (nondimensional).
-    pub epsilon: f64,
+    /// The orbit (ε is the one the point was solved at; iterations of (44) used; residual the
+    /// final closure `‖F(s, μ, T)‖/‖s‖`).
+    #[serde(flatten)]
+    pub orbit: OrbitSummary,
     /// `μ = Γ − Γ0` (s⁻¹).
     pub mu: f64,
-    /// Reciprocal speed Γ (s⁻¹).
-    pub gamma: f64,
-    /// `Γ/Γ0 = V0/V` (dimensionless).
-    pub gamma_ratio: f64,
-    /// Forward speed V (m/s).
-    pub speed: f64,
-    /// Period T (s).
-    pub period: f64,
-    /// `max|z|` (nondimensional).
-    pub lateral_amplitude: f64,
-    /// `max|ż|` (s⁻¹).
-    pub lateral_velocity_amplitude: f64,
-    /// `max|θ|` (rad).
-    pub yaw_amplitude: f64,
-    /// `max|θ̇|` (rad/s).
-    pub yaw_rate_amplitude: f64,
-    /// Iterations of (44) used.
-    pub iterations: usize,
     /// Always true for a reported point (unconverged attempts end the sweep instead).
     pub converged: bool,
-    /// Final closure `‖F(s, μ, T)‖/‖s‖` (dimensionless).
-    pub residual: f64,
     /// Observed contraction rate of the chord iteration (ratio of successive updates).
     pub contraction_rate: f64,
-    /// The non-trivial Floquet multiplier of largest modulus (dimensionless; a real one is
-    /// written as a number in JSON, a complex one as `{"re", "im"}`).
-    #[serde(serialize_with = "crate::hopf::serialize_multiplier")]
-    pub floquet_multiplier: num_complex::Complex64,
-    /// All four Floquet multipliers, the trivial one (= 1) first.
-    #[serde(serialize_with = "crate::hopf::serialize_complex4")]
-    pub multipliers: [num_complex::Complex64; 4],
-    /// Orbitally stable: every non-trivial multiplier inside the unit circle.
-    pub stable: bool,
-    /// Initial state `s` of the orbit (`z, ż, θ, θ̇`).
-    pub initial_state: [f64; 4],
     /// `w, η, P` of (37).
     pub w: [f64; 4],
     /// `η = μ/ε²` (s⁻¹).
     pub eta: f64,
     /// `P = (T − T0)/ε²` (s).
     pub p_correction: f64,
+}
+
+extends_summary!(BranchPoint);
+
+/// Why an iterate of (44) left the domain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Domain {
+    /// Γ ≤ 0, T ≤ 0 or a non-finite state.
+    Iterate {
+        /// Γ (s⁻¹).
+        gamma: f64,
+        /// Period (s).
+        period: f64,
+    },
+    /// Newton's matrix was singular.
+    SingularNewton,
+    /// The update was not finite.
+    NonFiniteUpdate,
+}
+
+impl fmt::Display for Domain {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Domain::Iterate { gamma, period } => {
+                write!(f, "Gamma = {gamma:e} 1/s, T = {period:e} s")
+            }
+            Domain::SingularNewton => f.write_str("singular Newton matrix"),
+            Domain::NonFiniteUpdate => f.write_str("non-finite update"),
+        }
+    }
+}
+
+fn as_text<T: fmt::Display, S: serde::Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(v)
 }
 
 /// Why Weber's iteration stopped at an ε without converging (in JSON by its snake_case name,
@@ -197,15 +225,15 @@ pub enum Failure {
     /// The iteration cap was reached while still contracting too slowly.
     MaxIterations,
     /// The initial-value problem (45) failed (blow-up or stiff failure).
-    Integration(String),
+    Integration(#[serde(serialize_with = "as_text")] OdeError),
     /// An iterate left the finite numbers or crossed Γ ≤ 0 or T ≤ 0.
-    OutOfDomain(String),
+    OutOfDomain(#[serde(serialize_with = "as_text")] Domain),
     /// The caller cancelled the sweep (for instance: a newer parameter set superseded it).
     Cancelled,
 }
 
 /// The attempt that ended a sweep.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StopInfo {
     /// ε of the failed attempt.
     pub epsilon: f64,
@@ -248,7 +276,7 @@ impl fmt::Display for StopInfo {
 }
 
 /// A whole sweep: the Hopf point, the converged points in increasing ε, and why it ended early
-/// (if it did).
+/// (if it did), with the parameters it was computed for.
 #[derive(Debug, Clone, Serialize)]
 pub struct Branch {
     /// The Hopf point the branch starts from.
@@ -260,6 +288,32 @@ pub struct Branch {
     /// Integrator work for the whole sweep.
     #[serde(skip)]
     pub stats: Stats,
+    /// The parameters and settings of the sweep.
+    #[serde(skip)]
+    pub config: crate::config::Config,
+}
+
+/// The periodic-orbit problem at Γ = `gamma` in Weber's unscaled unknowns `(s, T, Γ)`, Γ free
+/// when `gamma_free` (Newton's variant needs `∂x/∂Γ`).
+fn problem(
+    params: &WheelsetParams,
+    gamma: f64,
+    steps: usize,
+    gamma_free: bool,
+) -> OrbitProblem<'_> {
+    let pr = OrbitProblem::new(params, gamma, 1.0, steps);
+    if gamma_free {
+        pr.with_free(Parameter::Gamma, 1.0)
+    } else {
+        pr
+    }
+}
+
+/// `F = [s − x; eᵀs]` of (31) from the problem's `g = [x − s; eᵀs]`.
+fn weber_f(g: &SVector<f64, 5>) -> SVector<f64, 5> {
+    let mut f = -g;
+    f[4] = g[4];
+    f
 }
 
 /// Evaluates `F(s, μ, T)` of (31) by solving the initial-value problem (45).
@@ -271,50 +325,153 @@ pub fn residual_f(
     steps: usize,
     stats: &mut Stats,
 ) -> Result<SVector<f64, 5>, OdeError> {
-    let sys = crate::ode::Wheelset { params, gamma };
-    let x = crate::ode::integrate(&sys, s, period, steps, stats)?;
-    let mut f = SVector::<f64, 5>::zeros();
-    f.fixed_rows_mut::<4>(0).copy_from(&(s - x));
-    f[4] = s[0];
-    Ok(f)
+    let pr = problem(params, gamma, steps, false);
+    Ok(weber_f(&pr.residual(&pr.unknowns(s, period, &[]), stats)?))
+}
+
+fn integration_error(e: EvalError) -> Failure {
+    match e {
+        EvalError::Integration { source, .. } => Failure::Integration(source),
+        EvalError::OutOfDomain { gamma, period, .. } => {
+            Failure::OutOfDomain(Domain::Iterate { gamma, period })
+        }
+    }
 }
 
 /// `F` of (31) and the exact Jacobian of `[ε⁻³F; −pᵀw]` with respect to `(w, η, P)`: the
 /// matrix that replaces `M` of (41) in Newton's variant of (44). It tends to `M` as `ε → 0`.
-#[allow(clippy::too_many_arguments)]
+/// Both from the periodic-orbit problem with Γ free.
 fn residual_and_jacobian(
     params: &WheelsetParams,
-    e: f64,
-    gamma: f64,
+    (e, gamma, period): (f64, f64, f64),
     s: &State,
-    period: f64,
     settings: &BranchSettings,
     p: &State,
     stats: &mut Stats,
-) -> Result<(SVector<f64, 5>, Mat66), OdeError> {
-    let sys = crate::ode::Wheelset { params, gamma };
-    let (x, d) =
-        crate::ode::integrate_sensitivity(&sys, s, period, settings.steps_per_period, stats)?;
-    let mut f = SVector::<f64, 5>::zeros();
-    f.fixed_rows_mut::<4>(0).copy_from(&(s - x));
-    f[4] = s[0];
+) -> Result<(SVector<f64, 5>, Mat66), Failure> {
+    let pr = problem(params, gamma, settings.steps_per_period, true);
+    let ev = pr
+        .evaluate(&pr.unknowns(s, period, &[gamma]), None, stats)
+        .map_err(integration_error)?;
     let mut j = Mat66::zeros();
     // ∂(ε⁻³F)/∂w = F_s = [I − Φ; eᵀ]
     j.fixed_view_mut::<4, 4>(0, 0)
-        .copy_from(&(Mat4::identity() - d.fixed_view::<4, 4>(0, 0)));
+        .copy_from(&(Mat4::identity() - ev.monodromy));
     j[(4, 0)] = 1.0;
     // ∂(ε⁻³F)/∂η = ε⁻¹ F_μ, ∂(ε⁻³F)/∂P = ε⁻¹ F_T (with T = T0 + ε²P, μ = ε²η)
-    let fx = crate::ode::System::f(&sys, &x);
     for k in 0..4 {
-        j[(k, 4)] = -d[(k, 4)] / e;
-        j[(k, 5)] = -fx[k] / e;
+        j[(k, 4)] = -ev.dparams[0][k] / e;
+        j[(k, 5)] = -ev.f_end[k] / e;
         j[(5, k)] = -p[k];
     }
-    Ok((f, j))
+    Ok((weber_f(&ev.g), j))
 }
 
-/// Solves for the orbit at one ε by the iteration (44) from the start (42). Returns the point
-/// or the failure.
+/// The iterate `u = (w, η, P)` at ε in the physical unknowns: `(s, Γ, T)`.
+fn iterate(
+    hopf: &HopfPoint,
+    mats: &WeberMatrices,
+    e: f64,
+    u: &SVector<f64, 6>,
+) -> (State, f64, f64) {
+    let w = State::new(u[0], u[1], u[2], u[3]);
+    let s = mats.p * e + w * (e * e * e);
+    (s, hopf.gamma0 + e * e * u[4], hopf.period0 + e * e * u[5])
+}
+
+/// The bookkeeping of (44): successive update sizes, the reported contraction rate, and the
+/// divergence and round-off-floor tests.
+struct Progress {
+    last_du: f64,
+    rate: f64,
+    rates_above_one: usize,
+    last_growth: bool,
+    /// Updates allowed to grow in a row before the iteration counts as diverging.
+    allowed_growth: usize,
+    floor: f64,
+}
+
+impl Progress {
+    fn new(settings: &BranchSettings) -> Self {
+        Self {
+            last_du: f64::NAN,
+            rate: f64::NAN,
+            rates_above_one: 0,
+            last_growth: false,
+            // Newton from the start (42) may grow for a few steps before it converges
+            allowed_growth: if settings.weber_acceleration == 1 {
+                8
+            } else {
+                3
+            },
+            floor: settings.weber_tolerance.max(UPDATE_FLOOR),
+        }
+    }
+
+    /// Converged when the closure of this very iterate is below tol *and* the update that
+    /// led to it was: near onset the non-trivial Floquet multiplier is within 1e-5 of 1,
+    /// so a small closure alone leaves the amplitude undetermined by up to res/|1 − μ|.
+    /// The update cannot fall below its round-off floor (≈ 1e3 ε_mach: ε_mach·‖M⁻¹‖, more
+    /// with many steps per period): once the closure is met, an update that *grew* (a true
+    /// contraction never does) and is within 1e3 of the tolerance is round-off, not progress.
+    fn converged(&self, res: f64, tol: f64, it: usize) -> bool {
+        let at_noise_floor = self.last_growth && self.last_du <= 1e3 * self.floor;
+        res <= tol && it > 0 && (self.last_du <= self.floor || at_noise_floor)
+    }
+
+    /// Records the update of size `dn`; `Err(rate)` when the iteration diverges.
+    fn update(&mut self, dn: f64) -> Result<(), f64> {
+        if self.last_du.is_finite() && self.last_du > 0.0 {
+            let r = dn / self.last_du;
+            // reported: the last contracting ratio of updates well above the round-off floor
+            // (near it the ratio of two updates is noise: at 1e-11 round-off of 1e-13 is 1 %)
+            if self.rate.is_nan() || (r < 1.0 && dn >= 1e3 * self.floor) {
+                self.rate = r;
+            }
+            let growing = r >= 1.0;
+            if growing {
+                self.rates_above_one += 1;
+                if self.rates_above_one >= self.allowed_growth {
+                    return Err(r);
+                }
+            } else {
+                self.rates_above_one = 0;
+            }
+            self.last_growth = growing;
+        }
+        self.last_du = dn;
+        Ok(())
+    }
+}
+
+/// The update of (44) from `f = F(u)`: `M⁻¹ [−ε⁻³F; pᵀw]` (chord), or the same system with
+/// Newton's matrix `newton_m`, its step capped at a fifth of Γ0 in μ and of T0 in T (Newton
+/// from the far start (42) can overshoot out of the domain; the chord's steps are small by
+/// themselves).
+fn update(
+    hopf: &HopfPoint,
+    mats: &WeberMatrices,
+    e: f64,
+    u: &SVector<f64, 6>,
+    f: &SVector<f64, 5>,
+    newton_m: Option<Mat66>,
+) -> Result<SVector<f64, 6>, Domain> {
+    let e2 = e * e;
+    let mut rhs = SVector::<f64, 6>::zeros();
+    rhs.fixed_rows_mut::<5>(0).copy_from(&(-f / (e2 * e)));
+    rhs[5] = mats.p.dot(&State::new(u[0], u[1], u[2], u[3]));
+    let Some(j) = newton_m else {
+        return Ok(mats.m_inv * rhs);
+    };
+    // Newton: the exact Jacobian of the same system (44) solves for the update
+    let du = j.lu().solve(&rhs).ok_or(Domain::SingularNewton)?;
+    let big = (du[4].abs() * e2 / (0.2 * hopf.gamma0)).max(du[5].abs() * e2 / (0.2 * hopf.period0));
+    Ok(if big > 1.0 { du / big } else { du })
+}
+
+/// Solves for the orbit at one ε by the iteration (44) from the start (42), asking `control`
+/// before every iteration (each one initial-value problem) and stopping with
+/// [`Failure::Cancelled`] when it says so. Returns the point or the failure.
 pub fn solve_epsilon(
     params: &WheelsetParams,
     hopf: &HopfPoint,
@@ -322,29 +479,12 @@ pub fn solve_epsilon(
     epsilon: f64,
     settings: &BranchSettings,
     stats: &mut Stats,
-) -> Result<BranchPoint, StopInfo> {
-    solve_epsilon_until(params, hopf, mats, epsilon, settings, stats, &|| false)
-}
-
-/// [`solve_epsilon`], asking `cancelled()` before every iteration (each one initial-value
-/// problem) and stopping with [`Failure::Cancelled`] when it says so.
-pub fn solve_epsilon_until(
-    params: &WheelsetParams,
-    hopf: &HopfPoint,
-    mats: &WeberMatrices,
-    epsilon: f64,
-    settings: &BranchSettings,
-    stats: &mut Stats,
-    cancelled: &dyn Fn() -> bool,
+    control: &dyn Control<BranchPoint>,
 ) -> Result<BranchPoint, StopInfo> {
     let e = epsilon;
-    let (e2, e3) = (e * e, e * e * e);
     let mut u = SVector::<f64, 6>::zeros(); // (w, η, P), eq. (42)
-    let mut last_du = f64::NAN;
-    let mut rate = f64::NAN;
-    let mut rates_above_one = 0;
-    let mut last_growth = false;
-    let tol = settings.weber_tolerance;
+    let mut progress = Progress::new(settings);
+    let newton = settings.weber_acceleration == 1;
     let fail = |reason, it, rate, res| StopInfo {
         epsilon,
         reason,
@@ -353,163 +493,99 @@ pub fn solve_epsilon_until(
         residual: res,
     };
     for it in 0..=settings.weber_max_iterations {
-        if cancelled() {
+        let rate = progress.rate;
+        if control.cancelled() {
             return Err(fail(Failure::Cancelled, it, rate, f64::NAN));
         }
-        let w = State::new(u[0], u[1], u[2], u[3]);
-        let s = mats.p * e + w * e3;
-        let mu = e2 * u[4];
-        let period = hopf.period0 + e2 * u[5];
-        let gamma = hopf.gamma0 + mu;
+        let (s, gamma, period) = iterate(hopf, mats, e, &u);
         if !(gamma > 0.0 && period > 0.0 && s.iter().all(|v| v.is_finite())) {
-            return Err(fail(
-                Failure::OutOfDomain(format!("Gamma = {gamma:e} 1/s, T = {period:e} s")),
-                it,
-                rate,
-                f64::NAN,
-            ));
+            let domain = Failure::OutOfDomain(Domain::Iterate { gamma, period });
+            return Err(fail(domain, it, rate, f64::NAN));
         }
-        let (f, newton_m) = if settings.weber_acceleration == 1 {
+        let (f, newton_m) = if newton {
             let (f, j) =
-                residual_and_jacobian(params, e, gamma, &s, period, settings, &mats.p, stats)
-                    .map_err(|er| fail(Failure::Integration(er.to_string()), it, rate, f64::NAN))?;
+                residual_and_jacobian(params, (e, gamma, period), &s, settings, &mats.p, stats)
+                    .map_err(|why| fail(why, it, rate, f64::NAN))?;
             (f, Some(j))
         } else {
             let f = residual_f(params, gamma, &s, period, settings.steps_per_period, stats)
-                .map_err(|er| fail(Failure::Integration(er.to_string()), it, rate, f64::NAN))?;
+                .map_err(|er| fail(Failure::Integration(er), it, rate, f64::NAN))?;
             (f, None)
         };
         let res = f.norm() / s.norm();
-        // Converged when the closure of this very iterate is below tol *and* the update that
-        // led to it was: near onset the non-trivial Floquet multiplier is within 1e-5 of 1,
-        // so a small closure alone leaves the amplitude undetermined by up to res/|1 − μ|.
-        // The update cannot fall below its round-off floor (≈ 1e3 ε_mach: ε_mach·‖M⁻¹‖, more
-        // with many steps per period): once the closure is met, an update that *grew* (a true
-        // contraction never does) and is within 1e3 of the tolerance is round-off, not progress.
-        let floor = tol.max(UPDATE_FLOOR);
-        let at_noise_floor = last_growth && last_du <= 1e3 * floor;
-        if res <= tol && it > 0 && (last_du <= floor || at_noise_floor) {
-            // one more integration, with the monodromy, gives amplitudes and stability
-            let (amps, multipliers) =
-                orbit::amplitudes_and_multipliers(params, gamma, &s, period, settings, stats)
-                    .map_err(|er| fail(Failure::Integration(er.to_string()), it, rate, res))?;
-            let mut pt = make_point(params, hopf, e, &u, &s, amps, it, res, rate);
-            pt.floquet_multiplier = multipliers[1];
-            pt.multipliers = multipliers;
-            pt.stable = multipliers[1..].iter().all(|m| m.norm() < 1.0);
-            return Ok(pt);
+        if progress.converged(res, settings.weber_tolerance, it) {
+            return certify(params, hopf, (e, &u), (it, res, rate), settings, stats)
+                .map_err(|why| fail(why, it, rate, res));
         }
         if it == settings.weber_max_iterations {
             return Err(fail(Failure::MaxIterations, it, rate, res));
         }
-        // (44): u ← u + M⁻¹ [−ε⁻³F; pᵀw]
-        let mut rhs = SVector::<f64, 6>::zeros();
-        rhs.fixed_rows_mut::<5>(0).copy_from(&(-f / e3));
-        rhs[5] = mats.p.dot(&w);
-        let du = match newton_m {
-            // Newton: the exact Jacobian of the same system (44) solves for the update
-            Some(j) => j.lu().solve(&rhs).ok_or_else(|| {
-                fail(
-                    Failure::OutOfDomain("singular Newton matrix".into()),
-                    it,
-                    rate,
-                    res,
-                )
-            })?,
-            None => mats.m_inv * rhs,
-        };
-        // Newton from the far start (42) can overshoot out of the domain: cap the step at a
-        // fifth of Γ0 in μ and of T0 in T (the chord method's steps are small by themselves)
-        let du = if settings.weber_acceleration == 1 {
-            let big = (du[4].abs() * e2 / (0.2 * hopf.gamma0))
-                .max(du[5].abs() * e2 / (0.2 * hopf.period0));
-            if big > 1.0 {
-                du / big
-            } else {
-                du
-            }
-        } else {
-            du
-        };
+        let du = update(hopf, mats, e, &u, &f, newton_m)
+            .map_err(|d| fail(Failure::OutOfDomain(d), it, rate, res))?;
         // size of the update in the physical quantities: s (relative), μ/Γ0, (T − T0)/T0
+        let e2 = e * e;
         let dn = (du.fixed_rows::<4>(0).norm() * e2)
             .max(du[4].abs() * e2 / hopf.gamma0)
             .max(du[5].abs() * e2 / hopf.period0);
         if !dn.is_finite() {
             return Err(fail(
-                Failure::OutOfDomain("non-finite update".into()),
+                Failure::OutOfDomain(Domain::NonFiniteUpdate),
                 it,
                 rate,
                 res,
             ));
         }
-        if last_du.is_finite() && last_du > 0.0 {
-            let r = dn / last_du;
-            // reported: the last contracting ratio of updates well above the round-off floor
-            // (near it the ratio of two updates is noise: at 1e-11 round-off of 1e-13 is 1 %)
-            if rate.is_nan() || (r < 1.0 && dn >= 1e3 * floor) {
-                rate = r;
-            }
-            let growing = r >= 1.0;
-            if growing {
-                rates_above_one += 1;
-                // Newton from the start (42) may grow for a few steps before it converges
-                let allowed = if settings.weber_acceleration == 1 {
-                    8
-                } else {
-                    3
-                };
-                if rates_above_one >= allowed {
-                    return Err(fail(Failure::Diverged, it, r, res));
-                }
-            } else {
-                rates_above_one = 0;
-            }
-            last_growth = growing;
-        }
-        last_du = dn;
+        progress
+            .update(dn)
+            .map_err(|r| fail(Failure::Diverged, it, r, res))?;
         u += du;
     }
     unreachable!("the loop returns at it == weber_max_iterations")
 }
 
-#[allow(clippy::too_many_arguments)]
-fn make_point(
+/// The converged point at ε with `u = (w, η, P)`: one more integration, with the monodromy,
+/// gives amplitudes and stability.
+fn certify(
     params: &WheelsetParams,
     hopf: &HopfPoint,
-    e: f64,
-    u: &SVector<f64, 6>,
-    s: &State,
-    amps: Amplitudes,
-    iterations: usize,
-    residual: f64,
-    rate: f64,
-) -> BranchPoint {
+    (e, u): (f64, &SVector<f64, 6>),
+    (iterations, residual, rate): (usize, f64, f64),
+    settings: &BranchSettings,
+    stats: &mut Stats,
+) -> Result<BranchPoint, Failure> {
+    let w = State::new(u[0], u[1], u[2], u[3]);
+    let s = hopf.p * e + w * (e * e * e);
     let mu = e * e * u[4];
     let gamma = hopf.gamma0 + mu;
-    BranchPoint {
-        epsilon: e,
-        mu,
-        gamma,
-        gamma_ratio: gamma / hopf.gamma0,
-        speed: params.speed_from_gamma(gamma),
-        period: hopf.period0 + e * e * u[5],
-        lateral_amplitude: amps.lateral_amplitude,
-        lateral_velocity_amplitude: amps.lateral_velocity_amplitude,
-        yaw_amplitude: amps.yaw_amplitude,
-        yaw_rate_amplitude: amps.yaw_rate_amplitude,
+    let period = hopf.period0 + e * e * u[5];
+    let pr = problem(params, gamma, settings.steps_per_period, false);
+    let u_orbit: DVector<f64> = pr.unknowns(&s, period, &[]);
+    let (ev, amps): (_, Amplitudes) = pr.measure(&u_orbit, stats).map_err(integration_error)?;
+    let solved = Solved {
         iterations,
-        converged: true,
         residual,
+    };
+    let speed = params.speed_from_gamma(gamma);
+    let orbit = OrbitSummary {
+        epsilon: e,
+        ..OrbitSummary::new(
+            hopf,
+            (gamma, speed, period),
+            &s,
+            amps,
+            ev.multipliers(),
+            solved,
+        )
+    };
+    Ok(BranchPoint {
+        orbit,
+        mu,
+        converged: true,
         contraction_rate: rate,
-        floquet_multiplier: num_complex::Complex64::new(f64::NAN, 0.0),
-        multipliers: [num_complex::Complex64::new(f64::NAN, 0.0); 4],
-        stable: false,
-        initial_state: [s[0], s[1], s[2], s[3]],
         w: [u[0], u[1], u[2], u[3]],
         eta: u[4],
         p_correction: u[5],
-    }
+    })
 }
 
 /// The ε values of a sweep: `epsilon_max·j/epsilon_points`, `j = 1..=epsilon_points`.
@@ -520,35 +596,24 @@ pub fn epsilon_grid(settings: &BranchSettings) -> Vec<f64> {
         .collect()
 }
 
-/// Runs Weber's sweep over [`epsilon_grid`], calling `observe` on each converged point as it is
-/// computed (progress bars and ROS streams are observers). Stops at the first ε where the
-/// iteration fails and records why.
+/// Runs Weber's sweep over [`epsilon_grid`], showing `control` each converged point as it is
+/// computed (progress bars and ROS streams are observers) and asking it before every iteration
+/// of (44): once it says so the sweep ends at once, with the points so far and `stopped` =
+/// [`Failure::Cancelled`]. Stops at the first ε where the iteration fails and records why.
 pub fn sweep(
     params: &WheelsetParams,
     hopf: &HopfPoint,
     settings: &BranchSettings,
-    observe: impl FnMut(&BranchPoint),
-) -> Result<Branch, String> {
-    sweep_until(params, hopf, settings, observe, &|| false)
-}
-
-/// [`sweep`], asking `cancelled()` before every iteration of (44): once it says so the sweep
-/// ends at once, with the points so far and `stopped` = [`Failure::Cancelled`].
-pub fn sweep_until(
-    params: &WheelsetParams,
-    hopf: &HopfPoint,
-    settings: &BranchSettings,
-    mut observe: impl FnMut(&BranchPoint),
-    cancelled: &dyn Fn() -> bool,
-) -> Result<Branch, String> {
+    mut control: impl Control<BranchPoint>,
+) -> Result<Branch, WeberError> {
     let mats = weber_matrices(params, hopf)?;
     let mut stats = Stats::default();
     let mut points = Vec::new();
     let mut stopped = None;
     for e in epsilon_grid(settings) {
-        match solve_epsilon_until(params, hopf, &mats, e, settings, &mut stats, cancelled) {
+        match solve_epsilon(params, hopf, &mats, e, settings, &mut stats, &control) {
             Ok(pt) => {
-                observe(&pt);
+                control.observe(&pt);
                 points.push(pt);
             }
             Err(stop) => {
@@ -562,5 +627,6 @@ pub fn sweep_until(
         points,
         stopped,
         stats,
+        config: super::config_of(params, settings),
     })
 }

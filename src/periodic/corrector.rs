@@ -1,0 +1,212 @@
+//! Newton's method on the periodic-orbit problem, with one convergence rule for every use.
+//!
+//! The system solved at each iterate `u` is square: the five equations of
+//! [`OrbitProblem`] (closure and phase) and one [`Constraint`] per free parameter,
+//! `[J; cᵀ] δ = [−g; value − c·u]`.
+//!
+//! **Convergence rule** (the same for the orbit at a speed, the continuation, the sections of
+//! the orbit at a speed and any later use): the iterate `u` is accepted when its closure
+//! `‖x(T) − s‖/‖s‖` is at most [`CLOSURE_TOL`] and the Newton update computed from it is at
+//! most [`UPDATE_TOL`] relative, block by block (`|δs|/|s|`, then each scaled period or parameter
+//! against its value) — or when that update has *stalled* at round-off: closure met, at least
+//! the third iteration, update below 1e-6 and no longer shrinking (ratio above 0.9: noise, not
+//! the linear convergence at a fold, whose ratio is 1/2), with the non-trivial Floquet
+//! multiplier within 1e-5 of 1 (near onset its `1/|1 − μ|` amplifies the round-off of the
+//! update above 1e-9; the orbit is then as well determined as the problem allows).
+//!
+//! The accepted point is the one its evaluation certifies; the final update is returned
+//! beside it for uses that want the last correction applied too.
+
+use super::orbit::Extrema;
+use super::problem::{EvalError, Evaluation, OrbitProblem};
+use crate::ode::Stats;
+use nalgebra::{DMatrix, DVector};
+use std::fmt;
+
+/// Largest accepted closure `‖x(T) − s‖/‖s‖`.
+pub const CLOSURE_TOL: f64 = 1e-12;
+/// Largest accepted relative Newton update.
+pub const UPDATE_TOL: f64 = 1e-9;
+
+/// One equation `c·u = value` added to the problem's five.
+#[derive(Debug, Clone)]
+pub struct Constraint {
+    /// Coefficients on the scaled unknowns.
+    pub c: DVector<f64>,
+    /// Right-hand side.
+    pub value: f64,
+}
+
+impl Constraint {
+    /// `u_index = value`: a scaled unknown held fixed.
+    pub fn fixed(dim: usize, index: usize, value: f64) -> Self {
+        let mut c = DVector::zeros(dim);
+        c[index] = 1.0;
+        Self { c, value }
+    }
+}
+
+/// A converged point.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    /// The accepted iterate (scaled unknowns).
+    pub u: DVector<f64>,
+    /// Its evaluation (the certificate).
+    pub eval: Evaluation,
+    /// The Newton update computed at `u` (not applied).
+    pub update: DVector<f64>,
+    /// Evaluations used, the certifying one included.
+    pub iterations: usize,
+    /// Closure `‖x(T) − s‖/‖s‖` at `u`.
+    pub closure: f64,
+}
+
+/// Why Newton's method gave no orbit.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CorrectorError {
+    /// An iterate could not be evaluated (left the domain, or the integration failed).
+    Evaluation {
+        /// Iteration (from 1) whose iterate failed.
+        iteration: usize,
+        /// What failed.
+        source: EvalError,
+    },
+    /// The Newton matrix was singular.
+    Singular {
+        /// Iteration (from 1).
+        iteration: usize,
+        /// Γ of the iterate (s⁻¹).
+        gamma: f64,
+    },
+    /// The update was not finite.
+    NonFiniteUpdate {
+        /// Iteration (from 1).
+        iteration: usize,
+        /// Γ of the iterate (s⁻¹).
+        gamma: f64,
+    },
+    /// The iteration cap was reached without meeting the convergence rule.
+    NotConverged {
+        /// Iterations done.
+        iterations: usize,
+        /// Γ of the last iterate (s⁻¹).
+        gamma: f64,
+        /// Closure of the last iterate.
+        closure: f64,
+    },
+}
+
+impl fmt::Display for CorrectorError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CorrectorError::Evaluation { iteration, source } => {
+                write!(f, "Newton iteration {iteration} {source}")
+            }
+            CorrectorError::Singular { iteration, gamma } => write!(
+                f,
+                "singular Newton matrix at iteration {iteration}, Gamma = {gamma:.6} 1/s"
+            ),
+            CorrectorError::NonFiniteUpdate { iteration, gamma } => write!(
+                f,
+                "non-finite Newton update at iteration {iteration}, Gamma = {gamma:.6} 1/s"
+            ),
+            CorrectorError::NotConverged {
+                iterations,
+                gamma,
+                closure,
+            } => write!(
+                f,
+                "Newton's method did not converge in {iterations} iterations at Gamma = {gamma:.6} 1/s (closure {closure:.1e})"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for CorrectorError {}
+
+/// The relative size of the update `du` at `u`, block by block: `|δs|/|s|`, then every further
+/// unknown against its own value (all at the updated point).
+fn update_size(u: &DVector<f64>, du: &DVector<f64>) -> f64 {
+    let next = u + du;
+    let ds = du.rows(0, 4).norm() / next.rows(0, 4).norm();
+    (4..u.len()).fold(ds, |m, i| m.max(du[i].abs() / next[i].abs()))
+}
+
+/// Solves `[J; cᵀ] δ = [−g; value − c·u]`.
+fn newton_update(
+    ev: &Evaluation,
+    u: &DVector<f64>,
+    constraints: &[Constraint],
+) -> Option<DVector<f64>> {
+    let n = u.len();
+    let mut a = DMatrix::zeros(n, n);
+    a.view_mut((0, 0), (5, n)).copy_from(&ev.jacobian);
+    let mut rhs = DVector::zeros(n);
+    rhs.rows_mut(0, 5).copy_from(&(-ev.g));
+    for (i, k) in constraints.iter().enumerate() {
+        a.row_mut(5 + i).copy_from(&k.c.transpose());
+        rhs[5 + i] = k.value - k.c.dot(u);
+    }
+    a.lu().solve(&rhs)
+}
+
+/// Newton's method on `problem` with `constraints` (one per free parameter) from `u0`, at most
+/// `max_iterations` evaluations; `extrema`, if given, observes every evaluation's integration
+/// (so after success it holds the certified orbit's). See the module documentation for the
+/// convergence rule.
+pub fn correct(
+    problem: &OrbitProblem<'_>,
+    u0: DVector<f64>,
+    constraints: &[Constraint],
+    max_iterations: usize,
+    mut extrema: Option<&mut Extrema>,
+    stats: &mut Stats,
+) -> Result<Solution, CorrectorError> {
+    debug_assert_eq!(constraints.len() + 5, problem.dim());
+    let mut u = u0;
+    let mut prev_step = f64::INFINITY;
+    let mut closure = f64::NAN;
+    for it in 1..=max_iterations {
+        let ev = problem
+            .evaluate(&u, extrema.as_deref_mut(), stats)
+            .map_err(|source| CorrectorError::Evaluation {
+                iteration: it,
+                source,
+            })?;
+        closure = ev.closure(&problem.state(&u));
+        let gamma = problem.gamma(&u);
+        let du = newton_update(&ev, &u, constraints).ok_or(CorrectorError::Singular {
+            iteration: it,
+            gamma,
+        })?;
+        if !du.iter().all(|x| x.is_finite()) {
+            return Err(CorrectorError::NonFiniteUpdate {
+                iteration: it,
+                gamma,
+            });
+        }
+        let step = update_size(&u, &du);
+        let stalled = || {
+            it >= 3
+                && step <= 1e-6
+                && step > 0.9 * prev_step
+                && (ev.multipliers()[1] - 1.0).norm() <= 1e-5
+        };
+        if closure <= CLOSURE_TOL && (step <= UPDATE_TOL || stalled()) {
+            return Ok(Solution {
+                u,
+                eval: ev,
+                update: du,
+                iterations: it,
+                closure,
+            });
+        }
+        prev_step = step;
+        u += du;
+    }
+    Err(CorrectorError::NotConverged {
+        iterations: max_iterations,
+        gamma: problem.gamma(&u),
+        closure,
+    })
+}
