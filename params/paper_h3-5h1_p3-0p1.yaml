@@ -1,5 +1,5 @@
 # Paper case (eq. 77): h3 = 5*h1, p3 = 0*p1; other values as section 5.
-hopf_wheelset:
+/**:
   ros__parameters:
     a: 41400.0  # A = f k/(m b), yaw-lateral creep stiffness (eq. 48) [s^-2]
     h1: 10.35  # linear rail-profile coefficient (eq. 48) [s^-2]

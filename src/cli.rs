@@ -57,7 +57,7 @@ enum Command {
         #[command(flatten)]
         common: Common,
         /// Forward speed V (m/s).
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         speed: f64,
         /// Samples over one period: 0 (none) or 2 to 100000.
         #[arg(long, default_value_t = 0)]
@@ -131,14 +131,44 @@ struct Common {
 }
 
 /// Builds the configuration from defaults, an optional parameter file and `name=value`
-/// overrides, then validates the whole set.
+/// overrides, then validates the whole set. Notes and warnings go to stderr.
 pub fn load_config(file: Option<&std::path::Path>, sets: &[String]) -> Result<Config, String> {
-    let mut cfg = Config::default();
+    let mut b = params_file::Builder::default();
     if let Some(path) = file {
-        let vals = params_file::load_file(path, "/", NODE_NAME).map_err(|e| e.to_string())?;
+        let shown = path.display().to_string();
+        let source = format!("parameter file {shown}");
+        b.from_file(&shown);
+        let sections = params_file::load_sections(path).map_err(|e| e.to_string())?;
+        let vals = file_section(&shown, sections);
         // a `ros2 param dump` of the node carries `use_sim_time`, which the node skips too
-        for (n, v) in vals.iter().filter(|(n, _)| n != params_file::USE_SIM_TIME) {
-            params_file::apply(&mut cfg, n, v).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut unknown = Vec::new();
+        for (n, v) in &vals {
+            let r = if n == params_file::USE_SIM_TIME {
+                params_file::check_use_sim_time(v)
+            } else {
+                b.apply(n, v, &source)
+            };
+            match r {
+                Err(params_file::ParamsFileError::Unknown(_)) => unknown.push(n.as_str()),
+                other => other.map_err(|e| format!("{source}: {e}"))?,
+            }
+        }
+        match unknown.as_slice() {
+            [] => {}
+            [one] => {
+                return Err(format!(
+                    "{source}: {}",
+                    params_file::ParamsFileError::Unknown(one.to_string())
+                ))
+            }
+            many => {
+                return Err(format!(
+                    "{source}: {} unknown parameters: {} (known: {})",
+                    many.len(),
+                    params_file::summarise(many),
+                    PARAMS.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+                ))
+            }
         }
     }
     for s in sets {
@@ -146,11 +176,45 @@ pub fn load_config(file: Option<&std::path::Path>, sets: &[String]) -> Result<Co
             .split_once(":=")
             .or_else(|| s.split_once('='))
             .ok_or_else(|| format!("-p {s}: expected NAME=VALUE"))?;
-        let val = ParamValue::parse_scalar(v.trim());
-        params_file::apply(&mut cfg, n.trim(), &val).map_err(|e| format!("-p {s}: {e}"))?;
+        let (n, val) = (n.trim(), ParamValue::parse_scalar(v.trim()));
+        let source = format!("-p {s}");
+        if n == params_file::USE_SIM_TIME {
+            params_file::check_use_sim_time(&val).map_err(|e| format!("{source}: {e}"))?;
+            continue;
+        }
+        b.apply(n, &val, &source)
+            .map_err(|e| format!("{source}: {e}"))?;
     }
-    cfg.validate().map_err(|e| e.to_string())?;
-    Ok(cfg)
+    b.finish().map_err(|e| e.to_string())
+}
+
+/// The parameters of a file for the CLI: the sections addressed to `hopf_wheelset` (its name,
+/// `/**`), else the one node section there is (with a note), else none (with a warning naming
+/// the keys found).
+fn file_section(shown: &str, sections: Vec<params_file::Section>) -> Vec<(String, ParamValue)> {
+    let keys: Vec<String> = sections.iter().map(|s| s.key.clone()).collect();
+    let (ours, others): (Vec<_>, Vec<_>) = sections
+        .into_iter()
+        .partition(|s| params_file::key_matches(&s.key, "/", NODE_NAME));
+    if !ours.is_empty() {
+        return ours.into_iter().flat_map(|s| s.params).collect();
+    }
+    match <[_; 1]>::try_from(others) {
+        Ok([one]) => {
+            eprintln!(
+                "note: parameter file {shown}: no section for `{NODE_NAME}` or `/**`; using its one section `{}:`",
+                one.key
+            );
+            one.params
+        }
+        Err(_) => {
+            eprintln!(
+                "warning: parameter file {shown}: no section for `{NODE_NAME}` or `/**`, and more than one other ({}); none used, so the defaults apply",
+                params_file::summarise(&keys)
+            );
+            Vec::new()
+        }
+    }
 }
 
 /// Restores the default SIGPIPE action so that `hopf-wheelset … | head` ends quietly like
@@ -360,7 +424,7 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Params { common, yaml } => {
             let cfg = load_config(common.params.as_deref(), &common.set)?;
             if yaml {
-                print!("{}", params_file::to_ros_yaml(&cfg, NODE_NAME));
+                print!("{}", params_file::to_ros_yaml(&cfg, "/**"));
             } else if common.json {
                 println!(
                     "{}",

@@ -180,6 +180,10 @@ pub mod limits {
     /// arrive in 6 ms; 1700 samples, about 70 kB, never. Requests for more samples are answered with as many as fit, and the answer says
     /// so.
     pub const MAX_SERVICE_REPLY_BYTES: usize = 60_000;
+    /// Smallest initial continuation step (scaled units): the continuation's own smallest step
+    /// (`continuation.rs`, `min_step`). A smaller start caps every step near it, so the
+    /// points coincide (5e-324 gave 2000 identical points).
+    pub const MIN_CONTINUATION_STEP: f64 = 1e-7;
     /// Longest simulated time series (s).
     pub const MAX_SIMULATION_DURATION: f64 = 3600.0;
     /// Smallest relative Weber tolerance: below double-precision round-off the iteration cannot
@@ -555,10 +559,10 @@ pub const PARAMS: &[ParamSpec] = &[
         "1",
         Double,
         Rule::Real {
-            min: Bound::Exclusive(0.0),
+            min: Bound::Inclusive(limits::MIN_CONTINUATION_STEP),
             max: Bound::Inclusive(1.0)
         },
-        "scaled units",
+        "in scaled units, from the continuation's smallest step 1e-7 to 1",
         real,
         "initial pseudo-arclength step (scaled unknowns)"
     ),

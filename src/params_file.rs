@@ -8,10 +8,25 @@
 //!
 //! and applying typed values to a [`Config`]. Pure parsing: no file system access here beyond
 //! [`load_file`], no ROS.
+//!
+//! Hostile files are refused before the YAML is built: at most [`MAX_FILE_BYTES`], regular files
+//! only (a FIFO, a device or a directory is refused without being read, so nothing blocks), no NUL
+//! byte, a UTF-8 byte-order mark skipped, and the YAML at most [`MAX_NESTING`] deep with at most
+//! [`MAX_NODES`] nodes after alias expansion (an alias bomb is refused in the event pass, before
+//! any alias is expanded).
 
 use crate::config::{spec, Config, ParamError, ParamKind, SetError};
 use std::fmt;
-use yaml_rust2::{Yaml, YamlLoader};
+use std::path::Path;
+use yaml_rust2::parser::Parser;
+use yaml_rust2::{Event, Yaml, YamlLoader};
+
+/// Largest parameter file read (bytes). A file of every parameter is about 3 kB.
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
+/// Deepest nesting of maps and lists in a parameter file or a `-p` value.
+pub const MAX_NESTING: usize = 64;
+/// Most YAML nodes in a parameter file or a `-p` value, counted after alias expansion.
+pub const MAX_NODES: u64 = 100_000;
 
 /// A parameter value as ROS 2 types it.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,7 +69,7 @@ impl ParamValue {
                 return ParamValue::Double(v);
             }
         }
-        match YamlLoader::load_from_str(text) {
+        match load_yaml(text) {
             Ok(docs) if docs.len() == 1 => from_yaml(&docs[0]),
             _ => ParamValue::String(text.to_string()),
         }
@@ -99,6 +114,13 @@ fn parse_real(s: &str) -> f64 {
 pub enum ParamsFileError {
     /// The file could not be read.
     Io(String, String),
+    /// The file is not something to read parameters from: its path and why (not a regular
+    /// file, too large, not text).
+    Refused(String, String),
+    /// Any other error about the file's content, with the file's path.
+    InFile(String, Box<ParamsFileError>),
+    /// The YAML is too deep or expands to too many nodes (an alias bomb).
+    TooLarge(String),
     /// Not valid YAML (with the parser's line and column).
     Yaml(String),
     /// Valid YAML without the `<node>: ros__parameters:` layout.
@@ -122,17 +144,22 @@ impl fmt::Display for ParamsFileError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             ParamsFileError::Io(p, e) => write!(f, "cannot read parameter file {p}: {e}"),
-            ParamsFileError::Yaml(e) => write!(f, "malformed YAML in parameter file: {e}"),
+            ParamsFileError::Refused(p, e) => write!(f, "parameter file {p} refused: {e}"),
+            ParamsFileError::InFile(p, e) => write!(f, "parameter file {p}: {e}"),
+            ParamsFileError::TooLarge(e) => write!(f, "YAML refused: {e}"),
+            ParamsFileError::Yaml(e) => write!(f, "malformed YAML: {e}"),
             ParamsFileError::Layout(e) => write!(f, "parameter file layout: {e}"),
             ParamsFileError::Type {
                 name,
                 expected,
                 got,
-            } => write!(
-                f,
-                "parameter `{name}` has type {expected}, got {} value {got}",
-                got.type_name()
-            ),
+            } => {
+                write!(f, "parameter `{name}` has type {expected}")?;
+                if let Some(r) = spec(name).filter(|s| s.kind == ParamKind::Integer) {
+                    write!(f, " ({})", r.rule.describe(r.unit))?;
+                }
+                write!(f, ", got {} value {got}", got.type_name())
+            }
             ParamsFileError::Unknown(n) => write!(f, "{}", SetError::Unknown(n.clone())),
             ParamsFileError::Invalid(e) => write!(f, "{e}"),
         }
@@ -159,7 +186,25 @@ pub fn parse_ros_params(
     namespace: &str,
     name: &str,
 ) -> Result<Vec<(String, ParamValue)>, ParamsFileError> {
-    let docs = YamlLoader::load_from_str(text).map_err(|e| ParamsFileError::Yaml(e.to_string()))?;
+    Ok(parse_sections(text)?
+        .into_iter()
+        .filter(|s| key_matches(&s.key, namespace, name))
+        .flat_map(|s| s.params)
+        .collect())
+}
+
+/// One node's section of a parameter file: `key: ros__parameters: …`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Section {
+    /// The node key as written (`hopf_wheelset`, `/rig/front`, `/**`).
+    pub key: String,
+    /// Its parameters in file order, nested maps flattened with `.`.
+    pub params: Vec<(String, ParamValue)>,
+}
+
+/// Parses the text of a ROS 2 parameter file into its node sections, in file order.
+pub fn parse_sections(text: &str) -> Result<Vec<Section>, ParamsFileError> {
+    let docs = load_yaml(text)?;
     let doc = match docs.as_slice() {
         [] => {
             return Err(ParamsFileError::Layout(
@@ -180,7 +225,6 @@ pub fn parse_ros_params(
         )
     })?;
     let mut out = Vec::new();
-    let mut any_ros_params = false;
     for (k, v) in top {
         let key = k
             .as_str()
@@ -193,21 +237,74 @@ pub fn parse_ros_params(
             .ok_or_else(|| {
                 ParamsFileError::Layout(format!("`{key}:` has no `ros__parameters:` key"))
             })?;
-        any_ros_params = true;
-        if !key_matches(key, namespace, name) {
-            continue;
-        }
         let map = params.as_hash().ok_or_else(|| {
             ParamsFileError::Layout(format!("`{key}: ros__parameters:` must be a map"))
         })?;
-        flatten("", map, &mut out)?;
+        let mut section = Section {
+            key: key.to_string(),
+            params: Vec::new(),
+        };
+        flatten("", map, &mut section.params)?;
+        out.push(section);
     }
-    if !any_ros_params {
+    if out.is_empty() {
         return Err(ParamsFileError::Layout(
             "no `ros__parameters:` section".into(),
         ));
     }
     Ok(out)
+}
+
+/// Loads YAML text after checking, in one pass over its events (no alias expanded yet), that it
+/// nests at most [`MAX_NESTING`] deep and expands to at most [`MAX_NODES`] nodes.
+pub fn load_yaml(text: &str) -> Result<Vec<Yaml>, ParamsFileError> {
+    let yaml_error = |e: yaml_rust2::ScanError| ParamsFileError::Yaml(e.to_string());
+    let mut parser = Parser::new_from_str(text);
+    // expanded size of each anchored node, by anchor id
+    let mut anchored: std::collections::HashMap<usize, u64> = std::collections::HashMap::new();
+    // open collections: (anchor id, expanded count at their start)
+    let mut open: Vec<(usize, u64)> = Vec::new();
+    let mut nodes: u64 = 0;
+    loop {
+        let (event, mark) = parser.next_token().map_err(yaml_error)?;
+        match event {
+            Event::StreamEnd => break,
+            Event::Scalar(_, _, anchor, _) => {
+                nodes += 1;
+                if anchor > 0 {
+                    anchored.insert(anchor, 1);
+                }
+            }
+            Event::SequenceStart(anchor, _) | Event::MappingStart(anchor, _) => {
+                nodes += 1;
+                open.push((anchor, nodes - 1));
+                if open.len() > MAX_NESTING {
+                    return Err(ParamsFileError::TooLarge(format!(
+                        "nested more than {MAX_NESTING} levels deep (line {})",
+                        mark.line()
+                    )));
+                }
+            }
+            Event::SequenceEnd | Event::MappingEnd => {
+                if let Some((anchor, start)) = open.pop() {
+                    if anchor > 0 {
+                        anchored.insert(anchor, nodes - start);
+                    }
+                }
+            }
+            Event::Alias(id) => {
+                nodes = nodes.saturating_add(anchored.get(&id).copied().unwrap_or(1));
+            }
+            _ => {}
+        }
+        if nodes > MAX_NODES {
+            return Err(ParamsFileError::TooLarge(format!(
+                "more than {MAX_NODES} YAML nodes after expanding aliases (line {}): an alias bomb or far too large",
+                mark.line()
+            )));
+        }
+    }
+    YamlLoader::load_from_str(text).map_err(yaml_error)
 }
 
 fn flatten(
@@ -244,13 +341,68 @@ pub const USE_SIM_TIME: &str = "use_sim_time";
 
 /// Reads a parameter file from disk (see [`parse_ros_params`]).
 pub fn load_file(
-    path: &std::path::Path,
+    path: &Path,
     namespace: &str,
     name: &str,
 ) -> Result<Vec<(String, ParamValue)>, ParamsFileError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| ParamsFileError::Io(path.display().to_string(), e.to_string()))?;
-    parse_ros_params(&text, namespace, name)
+    let sections = load_sections(path)?;
+    Ok(sections
+        .into_iter()
+        .filter(|s| key_matches(&s.key, namespace, name))
+        .flat_map(|s| s.params)
+        .collect())
+}
+
+/// Reads a parameter file's node sections from disk. Every error names the file.
+pub fn load_sections(path: &Path) -> Result<Vec<Section>, ParamsFileError> {
+    let text = read_text(path)?;
+    parse_sections(&text)
+        .map_err(|e| ParamsFileError::InFile(path.display().to_string(), Box::new(e)))
+}
+
+/// The text of a parameter file: a regular file of at most [`MAX_FILE_BYTES`], UTF-8 without
+/// NUL bytes; a byte-order mark is skipped. A FIFO or device is opened without blocking and
+/// refused unread.
+pub fn read_text(path: &Path) -> Result<String, ParamsFileError> {
+    use std::io::Read;
+    let shown = path.display().to_string();
+    let io = |e: std::io::Error| ParamsFileError::Io(shown.clone(), e.to_string());
+    let refused = |why: String| ParamsFileError::Refused(shown.clone(), why);
+    let mut open = std::fs::OpenOptions::new();
+    open.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        // O_NONBLOCK: opening a FIFO with no writer returns at once instead of waiting
+        open.custom_flags(0o4000);
+    }
+    let file = open.open(path).map_err(io)?;
+    let meta = file.metadata().map_err(io)?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() {
+            "a directory"
+        } else {
+            "not a regular file (a FIFO, socket or device)"
+        };
+        return Err(refused(format!("it is {what}; give a YAML file")));
+    }
+    let mut bytes = Vec::new();
+    file.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(refused(format!(
+            "larger than {MAX_FILE_BYTES} bytes (a file of every parameter is about 3 kB)"
+        )));
+    }
+    if let Some(at) = bytes.iter().position(|&b| b == 0) {
+        let line = 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count();
+        return Err(refused(format!(
+            "NUL byte at offset {at} (line {line}): a parameter file is text"
+        )));
+    }
+    let body = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&bytes);
+    String::from_utf8(body.to_vec()).map_err(|e| refused(format!("not UTF-8 text ({e})")))
 }
 
 /// Stores one typed value in `config`, checking the name and the type: a double parameter takes
@@ -279,6 +431,104 @@ pub fn apply(config: &mut Config, name: &str, value: &ParamValue) -> Result<(), 
             got: value.clone(),
         },
     })
+}
+
+/// `use_sim_time`, which every ROS node has, must be a bool; it is not part of the computation
+/// (the node stamps its messages with wall-clock time), so a bool is accepted and skipped.
+pub fn check_use_sim_time(value: &ParamValue) -> Result<(), ParamsFileError> {
+    match value {
+        ParamValue::Bool(_) => Ok(()),
+        got => Err(ParamsFileError::Type {
+            name: USE_SIM_TIME.into(),
+            expected: "bool",
+            got: got.clone(),
+        }),
+    }
+}
+
+/// Names for a message: the first few in backticks and how many more (`` `a`, `b` and 3 more ``).
+pub fn summarise(names: &[impl AsRef<str>]) -> String {
+    const SHOWN: usize = 5;
+    let mut s = names
+        .iter()
+        .take(SHOWN)
+        .map(|n| format!("`{}`", n.as_ref()))
+        .collect::<Vec<_>>()
+        .join(", ");
+    if names.len() > SHOWN {
+        s += &format!(" and {} more", names.len() - SHOWN);
+    }
+    s
+}
+
+/// A whole-set refusal with where the blamed value came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SourcedError {
+    /// Where the parameter was set (`-p h3=0`, `parameter file a.yaml`), or the file the set
+    /// came from, if any.
+    pub source: Option<String>,
+    /// The refusal.
+    pub error: ParamError,
+}
+
+impl fmt::Display for SourcedError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.source {
+            Some(s) => write!(f, "{s}: {}", self.error),
+            None => write!(f, "{}", self.error),
+        }
+    }
+}
+
+impl std::error::Error for SourcedError {}
+
+/// A parameter set built from sources in order (files, `-p`), remembering which source set
+/// each parameter, so that a refusal names what the user gave.
+#[derive(Debug, Clone, Default)]
+pub struct Builder {
+    /// The set so far.
+    pub config: Config,
+    /// (parameter, source) for every value set, latest last.
+    set_by: Vec<(String, String)>,
+    /// The first parameter file, named in refusals of values nobody set.
+    file: Option<String>,
+}
+
+impl Builder {
+    /// Stores `value` under `name` (see [`apply`]), `source` saying where it came from.
+    pub fn apply(
+        &mut self,
+        name: &str,
+        value: &ParamValue,
+        source: &str,
+    ) -> Result<(), ParamsFileError> {
+        apply(&mut self.config, name, value)?;
+        self.set_by.push((name.to_string(), source.to_string()));
+        Ok(())
+    }
+
+    /// Notes that values come from the parameter file `path`.
+    pub fn from_file(&mut self, path: &str) {
+        self.file
+            .get_or_insert_with(|| format!("with parameter file {path}"));
+    }
+
+    /// Validates the whole set; a whole-set refusal names the parameter set last among those it
+    /// involves, and every refusal says where that value came from.
+    pub fn finish(self) -> Result<Config, SourcedError> {
+        let changed: Vec<&str> = self.set_by.iter().rev().map(|(n, _)| n.as_str()).collect();
+        self.config.validate_change(&changed).map_err(|error| {
+            let source = self
+                .set_by
+                .iter()
+                .rev()
+                .find(|(n, _)| n == error.parameter)
+                .map(|(_, s)| s.clone())
+                .or(self.file.clone());
+            SourcedError { source, error }
+        })?;
+        Ok(self.config)
+    }
 }
 
 /// Writes `config` as a ROS 2 parameter file for node `node` (every parameter, in

@@ -36,6 +36,28 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
 
     #[test]
+    fn anchors_and_aliases_are_expanded_within_the_bound_or_refused_fast(
+        levels in 1usize..30,
+        fanout in 1usize..12,
+        nested in 0usize..80,
+    ) {
+        // level i lists `fanout` aliases of level i-1: fanout^levels nodes once expanded
+        let mut text = String::from("/**:\n  ros__parameters:\n    l0: &l0 [x]\n");
+        for i in 1..levels {
+            let items = vec![format!("*l{}", i - 1); fanout].join(", ");
+            text += &format!("    l{i}: &l{i} [{items}]\n");
+        }
+        text += &format!("    deep: {}{}\n", "[".repeat(nested), "]".repeat(nested));
+        let t = std::time::Instant::now();
+        let r = parse_ros_params(&text, "/", "hopf_wheelset");
+        prop_assert!(t.elapsed() < std::time::Duration::from_secs(1), "{:?}", t.elapsed());
+        let expanded = (0..levels as u32).map(|i| (fanout as f64).powi(i as i32)).sum::<f64>();
+        if expanded > 2.0 * hopf_wheelset::params_file::MAX_NODES as f64 || nested > 64 {
+            prop_assert!(r.is_err());
+        }
+    }
+
+    #[test]
     fn arbitrary_text_never_panics_the_parser(text in "\\PC{0,200}") {
         let _ = parse_ros_params(&text, "/", "hopf_wheelset");
         let _ = ParamValue::parse_scalar(&text);

@@ -547,3 +547,358 @@ fn the_readme_parameter_table_is_the_parameter_table() {
         PARAMS.len() + 2
     );
 }
+
+/// A scratch folder of this test process.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("hopf-params-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Runs the CLI and kills it after `bound`: `None` if it had to be killed.
+fn cli_within(args: &[&str], bound: std::time::Duration) -> Option<(i32, String, String)> {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hopf-wheelset"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t = std::time::Instant::now();
+    while t.elapsed() < bound {
+        if child.try_wait().unwrap().is_some() {
+            let out = child.wait_with_output().unwrap();
+            return Some((
+                out.status.code().unwrap_or(-1),
+                String::from_utf8_lossy(&out.stdout).into_owned(),
+                String::from_utf8_lossy(&out.stderr).into_owned(),
+            ));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    None
+}
+
+/// A few hundred bytes of nested anchors that expand to 9^20 nodes.
+fn alias_bomb() -> String {
+    let mut s = String::from("/**:\n  ros__parameters:\n    a0: &a0 [x, x, x, x, x, x, x, x, x]\n");
+    for i in 1..20 {
+        let p = format!("*a{}", i - 1);
+        let items = [p.as_str(); 9].join(", ");
+        s += &format!("    a{i}: &a{i} [{items}]\n");
+    }
+    s
+}
+
+#[test]
+fn hostile_parameter_files_are_refused_quickly_naming_the_file() {
+    let dir = scratch("hostile");
+    let path = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let second = std::time::Duration::from_secs(1);
+    // an alias bomb: refused in the event pass, before any alias is expanded
+    std::fs::write(path("bomb.yaml"), alias_bomb()).unwrap();
+    assert!(alias_bomb().len() < 2000);
+    let t = std::time::Instant::now();
+    let e = params_file::load_file(&dir.join("bomb.yaml"), "/", "hopf_wheelset").unwrap_err();
+    assert!(t.elapsed() < second, "{:?}", t.elapsed());
+    assert!(e.to_string().contains("alias bomb"), "{e}");
+    // ... by the CLI too, in under a second, with its address space capped at 1 GB (the bomb
+    // expands to 9^20 nodes: tens of GB before this check)
+    let bomb = path("bomb.yaml");
+    let t = std::time::Instant::now();
+    let out = Command::new("bash")
+        .args([
+            "-c",
+            &format!(
+                "ulimit -v 1000000; exec {} hopf --params {bomb}",
+                env!("CARGO_BIN_EXE_hopf-wheelset")
+            ),
+        ])
+        .output()
+        .unwrap();
+    assert!(t.elapsed() < second, "{:?}", t.elapsed());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!("parameter file {bomb}: YAML refused: more than 100000 YAML nodes after expanding aliases")),
+        "{err}"
+    );
+    // deep nesting, which would overflow the parser's recursion, is refused the same way
+    let deep = format!(
+        "/**:\n  ros__parameters:\n    x: {}{}\n",
+        "[".repeat(100),
+        "]".repeat(100)
+    );
+    std::fs::write(path("deep.yaml"), deep).unwrap();
+    let (code, _, err) = cli(&["hopf", "--params", &path("deep.yaml")]);
+    assert_eq!(code, 2);
+    assert!(err.contains("nested more than 64 levels deep"), "{err}");
+    // a small anchor and alias is still fine
+    std::fs::write(
+        path("alias.yaml"),
+        "/**:\n  ros__parameters:\n    h3: &v 20.7\n    h1: *v\n",
+    )
+    .unwrap();
+    let (code, out, err) = cli(&["params", "--json", "--params", &path("alias.yaml")]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["wheelset"]["h1"].as_f64(), Some(20.7));
+
+    // not regular files: refused without blocking (a FIFO with no writer blocked for ever)
+    let fifo = path("fifo");
+    let made = Command::new("mkfifo").arg(&fifo).status().unwrap();
+    assert!(made.success());
+    for (file, words) in [
+        (fifo.as_str(), "not a regular file"),
+        ("/dev/zero", "not a regular file"),
+        (dir.to_str().unwrap(), "is a directory"),
+    ] {
+        let (code, out, err) = cli_within(&["hopf", "--params", file], second)
+            .unwrap_or_else(|| panic!("hopf --params {file} blocked"));
+        assert_eq!(code, 2, "{file}: {err}");
+        assert!(
+            err.contains(&format!("parameter file {file} refused: it is")) && err.contains(words),
+            "{file}: {err}"
+        );
+        assert!(out.is_empty());
+    }
+    // too large
+    let mut big = String::from("/**:\n  ros__parameters:\n    h3: 20.7\n");
+    big += &"#".repeat(1 << 20);
+    std::fs::write(path("big.yaml"), big).unwrap();
+    let (code, _, err) = cli(&["hopf", "--params", &path("big.yaml")]);
+    assert_eq!(code, 2);
+    assert!(err.contains("refused: larger than 1048576 bytes"), "{err}");
+    // NUL: refused where it is, rather than everything after it dropped
+    std::fs::write(
+        path("nul.yaml"),
+        "/**:\n  ros__parameters:\n    h3: 20.7\n\0    mass: -1.0\n",
+    )
+    .unwrap();
+    let (code, _, err) = cli(&["hopf", "--params", &path("nul.yaml")]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("nul.yaml refused: NUL byte at offset 37 (line 4)"),
+        "{err}"
+    );
+    // a UTF-8 byte-order mark is skipped: the section is found and applied
+    let bom = b"\xEF\xBB\xBFhopf_wheelset:\n  ros__parameters:\n    h3: 20.7\n".to_vec();
+    std::fs::write(path("bom.yaml"), &bom).unwrap();
+    let (code, from_file, err) = cli(&["hopf", "--json", "--params", &path("bom.yaml")]);
+    assert_eq!(code, 0, "{err}");
+    let (_, from_p, _) = cli(&["hopf", "--json", "-p", "h3=20.7"]);
+    assert_eq!(from_file, from_p, "the BOM file's h3 was not applied");
+    // malformed YAML and bad values name the file: `cases a.yaml b.yaml` is unambiguous
+    std::fs::write(
+        path("good.yaml"),
+        "/**:\n  ros__parameters:\n    h3: 20.7\n",
+    )
+    .unwrap();
+    std::fs::write(path("bad.yaml"), "/**:\n  ros__parameters:\n    h3: [1\n").unwrap();
+    let (code, _, err) = cli(&["cases", &path("good.yaml"), &path("bad.yaml")]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains(&format!(
+            "parameter file {}: malformed YAML",
+            path("bad.yaml")
+        )),
+        "{err}"
+    );
+    std::fs::write(
+        path("bad.yaml"),
+        "/**:\n  ros__parameters:\n    mass: -1.0\n",
+    )
+    .unwrap();
+    let (code, _, err) = cli(&["cases", &path("good.yaml"), &path("bad.yaml")]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains(&format!(
+            "parameter file {}: invalid parameter `mass` = -1: must be positive",
+            path("bad.yaml")
+        )),
+        "{err}"
+    );
+    std::fs::write(
+        path("bad.yaml"),
+        "/**:\n  ros__parameters:\n    mass: .inf\n",
+    )
+    .unwrap();
+    let (_, _, err) = cli(&["cases", &path("good.yaml"), &path("bad.yaml")]);
+    assert!(
+        err.contains(&format!(
+            "{}: invalid parameter `mass` = inf",
+            path("bad.yaml")
+        )),
+        "{err}"
+    );
+    // a whole-set refusal of a file's set names the file even when no value of it is blamed
+    std::fs::write(
+        path("bad.yaml"),
+        "/**:\n  ros__parameters:\n    rho: 0.004\n",
+    )
+    .unwrap();
+    let (_, _, err) = cli(&["cases", &path("good.yaml"), &path("bad.yaml")]);
+    assert!(
+        err.contains(&format!(
+            "{}: invalid parameter `rho` = 0.004",
+            path("bad.yaml")
+        )),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn node_keys_of_other_nodes_are_used_with_a_note_or_named_in_a_warning() {
+    let dir = scratch("keys");
+    let path = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    // a dump of a renamed node (`-r __ns:=/rig -r __node:=front`): its one section is used
+    std::fs::write(
+        path("front.yaml"),
+        "/rig/front:\n  ros__parameters:\n    h3: 20.7\n    use_sim_time: false\n",
+    )
+    .unwrap();
+    let (code, from_file, err) = cli(&["hopf", "--json", "--params", &path("front.yaml")]);
+    assert_eq!(code, 0, "{err}");
+    let (_, from_p, _) = cli(&["hopf", "--json", "-p", "h3=20.7"]);
+    assert_eq!(from_file, from_p);
+    assert!(
+        err.contains("note: parameter file")
+            && err.contains(
+                "no section for `hopf_wheelset` or `/**`; using its one section `/rig/front:`"
+            ),
+        "{err}"
+    );
+    // several other nodes' sections: none is used, the warning names them
+    std::fs::write(
+        path("two.yaml"),
+        "left:\n  ros__parameters:\n    h3: 1.0\n/rig/right:\n  ros__parameters:\n    h3: 2.0\n",
+    )
+    .unwrap();
+    let (code, out, err) = cli(&["hopf", "--json", "--params", &path("two.yaml")]);
+    assert_eq!(code, 0, "{err}");
+    let (_, default, _) = cli(&["hopf", "--json"]);
+    assert_eq!(out, default);
+    assert!(
+        err.contains("warning: parameter file")
+            && err.contains("(`left`, `/rig/right`); none used, so the defaults apply"),
+        "{err}"
+    );
+    // our own section wins without a word
+    std::fs::write(
+        path("mixed.yaml"),
+        "left:\n  ros__parameters:\n    h3: 1.0\nhopf_wheelset:\n  ros__parameters:\n    h3: 20.7\n",
+    )
+    .unwrap();
+    let (code, out, err) = cli(&["hopf", "--json", "--params", &path("mixed.yaml")]);
+    assert_eq!((code, err.as_str()), (0, ""));
+    assert_eq!(out, from_p);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn shipped_parameter_files_are_keyed_for_any_node_name_and_written_from_the_table() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("params");
+    for f in std::fs::read_dir(&root).unwrap() {
+        let f = f.unwrap().path();
+        let sections = params_file::load_sections(&f).unwrap();
+        assert_eq!(sections.len(), 1, "{}", f.display());
+        assert_eq!(sections[0].key, "/**", "{}", f.display());
+        // so a renamed node reads them too
+        let vals = params_file::load_file(&f, "/rig", "front").unwrap();
+        assert_eq!(vals.len(), PARAMS.len(), "{}", f.display());
+    }
+    // the defaults file is what `params --yaml` writes from the parameter table
+    let text = std::fs::read_to_string(root.join("hopf_wheelset.yaml")).unwrap();
+    let body: String = text
+        .lines()
+        .skip_while(|l| l.starts_with('#'))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_eq!(body, params_file::to_ros_yaml(&Config::default(), "/**"));
+    let (code, out, _) = cli(&["params", "--yaml"]);
+    assert_eq!(code, 0);
+    assert_eq!(out, body);
+}
+
+#[test]
+fn refusals_say_the_rule_and_blame_what_the_user_changed() {
+    let cases: &[(&[&str], &str)] = &[
+        // a negative count: the rule and its range, not "has type integer, got integer -1"
+        (
+            &["hopf", "-p", "epsilon_points=-1"],
+            "-p epsilon_points=-1: invalid parameter `epsilon_points` = -1: must be between 1 and 10000",
+        ),
+        (
+            &["hopf", "-p", "continuation_max_points=-5"],
+            "must be between 2 and 100000",
+        ),
+        (
+            &["hopf", "-p", "epsilon_points=2.5"],
+            "`epsilon_points` has type integer (an integer from 1 to 10000), got double value 2.5",
+        ),
+        // a whole-set rule names the parameter that was changed (h3), not the rule's first (p3)
+        (
+            &["hopf", "-p", "h3=-0.0"],
+            "-p h3=-0.0: invalid parameter `h3` = -0: p3 + rho*sigma*h3 = ",
+        ),
+        (
+            &["hopf", "-p", "rho=0.004"],
+            "-p rho=0.004: invalid parameter `rho` = 0.004: beta^2 = ",
+        ),
+        (
+            &["hopf", "-p", "creep_coefficient=1e-98"],
+            "invalid parameter `creep_coefficient` = 1e-98: creep_coefficient*k/mass",
+        ),
+        // use_sim_time is a bool, not an unknown name
+        (
+            &["hopf", "-p", "use_sim_time=yes"],
+            "-p use_sim_time=yes: parameter `use_sim_time` has type bool, got string value \"yes\"",
+        ),
+        // a non-finite speed is the orbit request's refusal, not a clap parse error
+        (
+            &["orbit", "--speed", "-inf"],
+            "requested speed -inf m/s: must be a positive finite number",
+        ),
+        // a continuation step below the continuation's smallest step made identical points
+        (
+            &["branch", "-p", "continuation_step=5e-324"],
+            "invalid parameter `continuation_step` = 5e-324: must be >= 1e-7 (in scaled units, from the continuation's smallest step 1e-7 to 1)",
+        ),
+    ];
+    for (args, words) in cases {
+        let (code, out, err) = cli(args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(words), "{args:?}: `{err}` lacks `{words}`");
+        assert!(out.is_empty(), "{args:?}: {out}");
+    }
+    let (code, _, err) = cli(&["hopf", "-p", "h3=-0.0"]);
+    assert!(code == 2 && !err.contains("`p3` ="), "{err}");
+    // the floor itself is accepted
+    let (code, _, err) = cli(&[
+        "params",
+        "-p",
+        "continuation_step=1e-7",
+        "-p",
+        "use_sim_time=true",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // many unknown names: one message with the first few and a count
+    let dir = scratch("unknown");
+    let file = dir.join("many.yaml");
+    let mut text = String::from("/**:\n  ros__parameters:\n");
+    for i in 0..30_000 {
+        text += &format!("    k{i}: 1\n");
+    }
+    std::fs::write(&file, text).unwrap();
+    let (code, _, err) = cli(&["hopf", "--params", file.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("30000 unknown parameters: `k0`, `k1`, `k2`, `k3`, `k4` and 29995 more"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

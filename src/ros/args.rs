@@ -4,7 +4,7 @@
 //! the CLI's `--params` and `-p`.
 
 use crate::config::Config;
-use crate::params_file::{self, ParamValue, USE_SIM_TIME};
+use crate::params_file::{self, Builder, ParamValue, USE_SIM_TIME};
 use std::fmt;
 use std::path::PathBuf;
 
@@ -214,39 +214,78 @@ pub fn domain_id(env: Option<&str>) -> Result<u16, ArgsError> {
 
 /// The start-up parameter set: defaults, then every source in order, then validation of the
 /// whole set. Names a file addresses to this node but that the node does not have are skipped
-/// with a warning (a `/**` file is often shared by several nodes); an unknown `-p` name is an
-/// error (it is a typo on this node's own command line).
+/// with one warning naming them (a `/**` file is often shared by several nodes), and so is a
+/// file with no section for this node (the warning names the keys it has); an unknown `-p` name
+/// is an error (it is a typo on this node's own command line). `use_sim_time` must be a bool.
 pub fn resolve_config(args: &RosArgs) -> Result<(Config, Vec<String>), String> {
-    let mut cfg = Config::default();
+    let mut b = Builder::default();
     let mut warnings = Vec::new();
     for src in &args.params {
         match src {
-            // every ROS node has it (ros2-client declares it); this node runs on wall-clock time
-            ParamSource::Override(name, ParamValue::Bool(_)) if name == USE_SIM_TIME => {}
-            ParamSource::Override(name, value) => params_file::apply(&mut cfg, name, value)
-                .map_err(|e| format!("-p {name}:={value}: {e}"))?,
+            ParamSource::Override(name, value) => {
+                let source = format!("-p {name}:={value}");
+                if name == USE_SIM_TIME {
+                    params_file::check_use_sim_time(value)
+                } else {
+                    b.apply(name, value, &source)
+                }
+                .map_err(|e| format!("{source}: {e}"))?
+            }
             ParamSource::File(path) => {
-                let vals = params_file::load_file(path, &args.namespace, &args.node_name)
-                    .map_err(|e| format!("--params-file {}: {e}", path.display()))?;
-                for (name, value) in &vals {
-                    if name == USE_SIM_TIME {
-                        continue; // as in `ros2 param dump` output; see above
-                    }
-                    match params_file::apply(&mut cfg, name, value) {
+                let shown = path.display().to_string();
+                let source = format!("--params-file {shown}");
+                b.from_file(&shown);
+                let sections =
+                    params_file::load_sections(path).map_err(|e| format!("--params-file: {e}"))?;
+                let (ours, others): (Vec<_>, Vec<_>) = sections.into_iter().partition(|s| {
+                    params_file::key_matches(&s.key, &args.namespace, &args.node_name)
+                });
+                if ours.is_empty() {
+                    let keys: Vec<&str> = others.iter().map(|s| s.key.as_str()).collect();
+                    warnings.push(format!(
+                        "{source}: no section for this node ({} or `/**`), only for {}; nothing applied",
+                        fully_qualified(args),
+                        params_file::summarise(&keys)
+                    ));
+                }
+                let mut unknown = Vec::new();
+                for (name, value) in ours.iter().flat_map(|s| &s.params) {
+                    let r = if name == USE_SIM_TIME {
+                        params_file::check_use_sim_time(value)
+                    } else {
+                        b.apply(name, value, &source)
+                    };
+                    match r {
                         Ok(()) => {}
-                        Err(params_file::ParamsFileError::Unknown(_)) => warnings.push(format!(
-                            "--params-file {}: this node has no parameter `{name}`; ignored",
-                            path.display()
-                        )),
-                        Err(e) => return Err(format!("--params-file {}: {e}", path.display())),
+                        Err(params_file::ParamsFileError::Unknown(_)) => {
+                            unknown.push(name.as_str())
+                        }
+                        Err(e) => return Err(format!("{source}: {e}")),
                     }
+                }
+                if !unknown.is_empty() {
+                    warnings.push(format!(
+                        "{source}: this node has no parameter{} {}; ignored",
+                        if unknown.len() > 1 { "s" } else { "" },
+                        params_file::summarise(&unknown)
+                    ));
                 }
             }
         }
     }
-    cfg.validate()
+    let cfg = b
+        .finish()
         .map_err(|e| format!("invalid start-up parameters: {e}"))?;
     Ok((cfg, warnings))
+}
+
+/// `/ns/name` of the node the arguments name.
+fn fully_qualified(args: &RosArgs) -> String {
+    if args.namespace == "/" {
+        format!("`/{}`", args.node_name)
+    } else {
+        format!("`{}/{}`", args.namespace, args.node_name)
+    }
 }
 
 #[cfg(test)]
@@ -435,6 +474,58 @@ mod tests {
         assert!(resolve_config(&missing)
             .unwrap_err()
             .contains("cannot read"));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn file_warnings_are_summarised_and_name_the_keys_found() {
+        let dir = std::env::temp_dir().join(format!("hopf-args-warn-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let many = dir.join("many.yaml");
+        let mut text = String::from("/**:\n  ros__parameters:\n");
+        for i in 0..7 {
+            text += &format!("    other_{i}: 1\n");
+        }
+        std::fs::write(&many, text).unwrap();
+        let others = dir.join("others.yaml");
+        std::fs::write(
+            &others,
+            "front:\n  ros__parameters:\n    h3: 1.0\n/rig/rear:\n  ros__parameters:\n    h3: 2.0\n",
+        )
+        .unwrap();
+        let a = parse([
+            "--ros-args",
+            "--params-file",
+            many.to_str().unwrap(),
+            "--params-file",
+            others.to_str().unwrap(),
+        ])
+        .unwrap();
+        let (cfg, warnings) = resolve_config(&a).unwrap();
+        assert_eq!(cfg, Config::default());
+        assert_eq!(warnings.len(), 2, "{warnings:?}");
+        assert!(
+            warnings[0].ends_with(
+                "this node has no parameters `other_0`, `other_1`, `other_2`, `other_3`, `other_4` and 2 more; ignored"
+            ),
+            "{}",
+            warnings[0]
+        );
+        assert!(
+            warnings[1].ends_with(
+                "no section for this node (`/hopf_wheelset` or `/**`), only for `front`, `/rig/rear`; nothing applied"
+            ),
+            "{}",
+            warnings[1]
+        );
+        // a non-bool use_sim_time in a file says it is a bool
+        std::fs::write(&many, "/**:\n  ros__parameters:\n    use_sim_time: 1\n").unwrap();
+        let a = parse(["--ros-args", "--params-file", many.to_str().unwrap()]).unwrap();
+        let e = resolve_config(&a).unwrap_err();
+        assert!(
+            e.contains("`use_sim_time` has type bool, got integer value 1"),
+            "{e}"
+        );
         std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -121,7 +121,13 @@ pub fn descriptor(name: &str) -> raw::ParameterDescriptor {
     } else {
         spec.unit.to_string()
     };
-    d.description = format!("{} [{unit}]", spec.description);
+    // the rule in the description itself (`ros2 param describe` prints it first), the unit last
+    let mut rule = spec.rule.describe(spec.unit);
+    let tags = config::SetRule::tags_of(name);
+    if !tags.is_empty() {
+        rule += &format!(", and the whole-set rules of {}", tags.join(", "));
+    }
+    d.description = format!("{}; must be {rule} [{unit}]", spec.description);
     let whole = "checked with the whole parameter set, which must be valid and have a Hopf point \
                  (README: Limits and errors); a refused change keeps the last valid results";
     match spec.kind {
@@ -313,6 +319,14 @@ mod tests {
             }
         }
         assert!(descriptor("mass").description.contains("[kg]"));
+        assert_eq!(
+            descriptor("mass").description,
+            "wheelset mass m; must be > 0 kg, and the whole-set rules of speed scale [kg]"
+        );
+        assert_eq!(
+            descriptor("epsilon_points").description,
+            "number of epsilon values in the sweep; must be an integer from 1 to 10000 [dimensionless]"
+        );
         assert!(descriptor("h3").description.contains("[s^-2]"));
         assert!(descriptor("rho").description.contains("[dimensionless]"));
         assert_eq!(descriptor("use_sim_time").r#type, raw::ParameterType::BOOL);

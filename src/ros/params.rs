@@ -71,7 +71,7 @@ pub fn candidate(current: &Config, name: &str, value: &ParameterValue) -> Result
     }
     let mut c = *current;
     set_one(&mut c, name, value)?;
-    whole_set_ok(&c, &format!("`{name}` = {value:?}"))?;
+    whole_set_ok(&c, &[name], &format!("`{name}` = {value:?}"))?;
     Ok(c)
 }
 
@@ -87,9 +87,10 @@ fn set_one(c: &mut Config, name: &str, value: &ParameterValue) -> Result<(), Str
 }
 
 /// The whole-set rule of every change: `c` passes [`Config::validate`] and has a Hopf point;
-/// `what` names the change in the refusal.
-fn whole_set_ok(c: &Config, what: &str) -> Result<(), String> {
-    c.validate().map_err(|e| e.to_string())?;
+/// a refusal names a parameter of `changed` where the broken rule involves one, and `what`
+/// names the change.
+fn whole_set_ok(c: &Config, changed: &[&str], what: &str) -> Result<(), String> {
+    c.validate_change(changed).map_err(|e| e.to_string())?;
     hopf::analyse(&c.wheelset)
         .map(|_| ())
         .map_err(|e| format!("refused: with {what} the wheelset has no Hopf point: {e}"))
@@ -196,7 +197,8 @@ impl Bridge {
                 ));
             }
         }
-        whole_set_ok(&next, "these values")?;
+        let names: Vec<&str> = changes.iter().map(|(n, _)| n.as_str()).collect();
+        whole_set_ok(&next, &names, "these values")?;
         self.commit(&mut st, next);
         Ok(())
     }
@@ -335,6 +337,21 @@ mod tests {
             .is_err());
         assert_eq!(b.current().revision, 1);
         assert_eq!(b.current().config.get("h3"), Some(1e6));
+    }
+
+    #[test]
+    fn a_whole_set_refusal_names_the_changed_parameter() {
+        let (b, _rx) = Bridge::new(Config::default());
+        // h3 = 0 with p3 = 0 breaks eq. 53 (p3 + rho sigma h3 > 0): the change was h3
+        let e = b.validate("h3", &ParameterValue::Double(-0.0)).unwrap_err();
+        assert!(
+            e.starts_with("invalid parameter `h3` = -0: p3 + rho*sigma*h3"),
+            "{e}"
+        );
+        let e = b
+            .apply_all(&[("rho".to_string(), ParameterValue::Double(0.004))])
+            .unwrap_err();
+        assert!(e.contains("`rho` = 0.004") && e.contains("eq. 55"), "{e}");
     }
 
     #[test]

@@ -1,0 +1,212 @@
+//! The node's parameters against a real rclpy peer (Jazzy + Fast DDS): descriptors that carry
+//! each parameter's rule and unit, parameter files keyed for other nodes, `/**` files read by a
+//! renamed node, and refusals that name what was changed. Run inside a loopback-only network
+//! namespace: `scripts/netns-run.sh cargo test --release --offline --test ros_parameters`;
+//! skipped loudly without the peer or the namespace, a failure under `CI=true`.
+#![cfg(feature = "ros")]
+
+mod common;
+
+use common::*;
+use serde_json::Value;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+#[test]
+fn descriptors_carry_the_rule_and_unit_and_refusals_name_the_changed_parameter() {
+    if !ready("ros_parameters_describe") {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("hopf-rosparams-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // a file with sections for other nodes only: a warning naming them, defaults used
+    let file = dir.join("others.yaml");
+    std::fs::write(
+        &file,
+        "/rig/front:\n  ros__parameters:\n    h3: 20.7\nrear:\n  ros__parameters:\n    h3: 1.0\n",
+    )
+    .unwrap();
+    let node = NodeProc::start(61, &["--params-file", file.to_str().unwrap()]);
+    let warning = node.wait_log("no section for this node");
+    assert!(
+        warning.contains(
+            "(`/hopf_wheelset` or `/**`), only for `/rig/front`, `rear`; nothing applied"
+        ),
+        "{warning}"
+    );
+    node.wait_log("parameter revision 0");
+    let got = peer(&node, &["graph", "/hopf_wheelset"]);
+    assert_eq!(
+        f(&got["parameters"]["h3"]["double"]),
+        10.35,
+        "another node's section was applied"
+    );
+    // `ros2 param describe`: the rule and the unit are in the description text
+    let descriptors = got["descriptors"].as_array().unwrap();
+    let described = |name: &str| -> String {
+        descriptors
+            .iter()
+            .find(|d| d["name"] == name)
+            .and_then(|d| d["description"].as_str())
+            .unwrap_or_else(|| panic!("no descriptor for {name}"))
+            .to_string()
+    };
+    assert_eq!(
+        described("mass"),
+        "wheelset mass m; must be > 0 kg, and the whole-set rules of speed scale [kg]"
+    );
+    assert_eq!(
+        described("steps_per_period"),
+        "Radau IIA steps per period: Weber's sweep, orbits at a speed, simulation; must be an integer from 16 to 100000 [dimensionless]"
+    );
+    assert!(
+        described("continuation_step").contains("must be >= 1e-7 and <= 1"),
+        "{}",
+        described("continuation_step")
+    );
+    assert!(described("branch_method").contains("must be 0 (Weber) or 1 (continuation)"));
+    for p in hopf_wheelset::config::PARAMS {
+        assert!(described(p.name).contains("; must be "), "{}", p.name);
+    }
+
+    // a whole-set refusal names the parameter that was set (h3), not the rule's first (p3)
+    let got = peer(&node, &["set", "/hopf_wheelset", "h3", "-0.0"]);
+    let r = &got["results"][0];
+    assert_eq!(r["successful"], Value::Bool(false));
+    let reason = r["reason"].as_str().unwrap();
+    assert!(
+        reason.starts_with("invalid parameter `h3` = -0: p3 + rho*sigma*h3"),
+        "{reason}"
+    );
+    // a negative count says its range; use_sim_time says it is a bool
+    let got = peer(&node, &["set", "/hopf_wheelset", "epsilon_points", "-1"]);
+    let reason = got["results"][0]["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("`epsilon_points` = -1: must be between 1 and 10000"),
+        "{reason}"
+    );
+    let got = peer(&node, &["set", "/hopf_wheelset", "use_sim_time", "yes"]);
+    let reason = got["results"][0]["reason"].as_str().unwrap();
+    // (the parameter store answers first: "Cannot change type of parameter 'use_sim_time' from
+    // Bool to String.")
+    assert!(
+        reason.contains("use_sim_time") && reason.contains("Bool"),
+        "{reason}"
+    );
+    assert!(
+        !node.log().contains("parameter revision 1"),
+        "{}",
+        node.log()
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_renamed_node_reads_the_shipped_files_keyed_for_any_node() {
+    if !ready("ros_parameters_any_node") {
+        return;
+    }
+    let file = root().join("params/paper_h3-5h1_p3-0.2p1.yaml");
+    let node = NodeProc::start(
+        62,
+        &[
+            "--params-file",
+            file.to_str().unwrap(),
+            "-r",
+            "__ns:=/rig",
+            "-r",
+            "__node:=front",
+        ],
+    );
+    node.wait_log("parameter revision 0");
+    assert!(!node.log().contains("no section"), "{}", node.log());
+    let got = peer(&node, &["graph", "/rig/front"]);
+    let want = hopf_wheelset::model::WheelsetParams::paper_case(5.0, 0.2);
+    assert_eq!(f(&got["parameters"]["h3"]["double"]), want.h3);
+    assert_eq!(f(&got["parameters"]["p3"]["double"]), want.p3);
+}
+
+/// Starts the node and waits (bounded) for it to exit: its exit code and stderr.
+fn node_exit(domain: u16, ros_args: &[&str], bound: Duration) -> (Option<i32>, String) {
+    let mut child = Command::new(BIN)
+        .arg("node")
+        .arg("--ros-args")
+        .args(ros_args)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    while t.elapsed() < bound {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            use std::io::Read;
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut err)
+                .unwrap();
+            return (status.code(), err);
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    (None, "still running".into())
+}
+
+#[test]
+fn the_node_refuses_hostile_start_up_parameters_at_once_naming_them() {
+    if !ready("ros_parameters_start_up") {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("hopf-rosstart-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bomb = dir.join("bomb.yaml");
+    let mut text =
+        String::from("/**:\n  ros__parameters:\n    a0: &a0 [x, x, x, x, x, x, x, x, x]\n");
+    for i in 1..20 {
+        let p = format!("*a{}", i - 1);
+        text += &format!("    a{i}: &a{i} [{}]\n", [p.as_str(); 9].join(", "));
+    }
+    std::fs::write(&bomb, text).unwrap();
+    let fifo = dir.join("fifo");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let second = Duration::from_secs(1);
+    for (args, words) in [
+        (
+            vec!["--params-file", bomb.to_str().unwrap()],
+            format!(
+                "--params-file: parameter file {}: YAML refused: more than 100000 YAML nodes",
+                bomb.display()
+            ),
+        ),
+        (
+            vec!["--params-file", fifo.to_str().unwrap()],
+            format!(
+                "parameter file {} refused: it is not a regular file",
+                fifo.display()
+            ),
+        ),
+        (
+            vec!["-p", "use_sim_time:=yes"],
+            "-p use_sim_time:=\"yes\": parameter `use_sim_time` has type bool".to_string(),
+        ),
+        (
+            vec!["-p", "h3:=-0.0"],
+            "invalid start-up parameters: -p h3:=-0: invalid parameter `h3` = -0".to_string(),
+        ),
+    ] {
+        let (code, err) = node_exit(63, &args, second);
+        assert_eq!(code, Some(2), "{args:?}: {err}");
+        assert!(err.contains(&words), "{args:?}: `{err}` lacks `{words}`");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
