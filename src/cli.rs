@@ -441,15 +441,23 @@ fn run(cli: Cli) -> Result<(), String> {
                     );
                 }
             } else {
-                println!("{:<22} {:>14}  {:<6} meaning", "name", "value", "unit");
+                println!(
+                    "{:<22} {:>14}  {:<6} meaning; rule",
+                    "name", "value", "unit"
+                );
                 for p in PARAMS {
                     println!(
-                        "{:<22} {:>14}  {:<6} {}",
+                        "{:<22} {:>14}  {:<6} {}; {}",
                         p.name,
                         cfg.get(p.name).map(|v| format!("{v}")).unwrap_or_default(),
                         p.unit,
-                        p.description
+                        p.description,
+                        p.rule.describe(p.unit)
                     );
+                }
+                println!("whole-set rules:");
+                for r in crate::config::SET_RULES {
+                    println!("  {}: {}", r.tag(), r.summary());
                 }
             }
             Ok(())

@@ -1205,6 +1205,27 @@ mod tests {
     }
 
     #[test]
+    fn every_field_of_the_set_has_exactly_one_row() {
+        // a field added without its row (or a row without its field) fails here
+        let j = serde_json::to_value(Config::default()).unwrap();
+        let mut fields: Vec<String> = ["wheelset", "branch"]
+            .iter()
+            .flat_map(|g| j[g].as_object().unwrap().keys().cloned())
+            .collect();
+        let mut rows: Vec<String> = PARAMS.iter().map(|p| p.name.to_string()).collect();
+        fields.sort();
+        rows.sort();
+        assert_eq!(fields, rows);
+        for p in PARAMS {
+            let g = match p.group {
+                Group::Wheelset => "wheelset",
+                Group::Settings => "branch",
+            };
+            assert_eq!(j[g][p.name].as_f64(), Some(p.default_value()), "{}", p.name);
+        }
+    }
+
+    #[test]
     fn choices_are_the_core_enums_by_code() {
         let mut c = Config::default();
         c.set("branch_method", 1.0).unwrap();

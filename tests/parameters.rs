@@ -821,6 +821,24 @@ fn shipped_parameter_files_are_keyed_for_any_node_name_and_written_from_the_tabl
     let (code, out, _) = cli(&["params", "--yaml"]);
     assert_eq!(code, 0);
     assert_eq!(out, body);
+    // the listing: one line per row of the table, with its rule
+    let (code, out, _) = cli(&["params"]);
+    assert_eq!(code, 0);
+    for p in PARAMS {
+        let line = out
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(p.name))
+            .unwrap_or_else(|| panic!("{} not listed:\n{out}", p.name));
+        assert!(
+            line.ends_with(&format!("{}; {}", p.description, p.rule.describe(p.unit))),
+            "{line}"
+        );
+    }
+    assert!(out.contains("wheelset mass m; > 0 kg"), "{out}");
+    assert!(
+        out.contains("  eq. 55: beta^2 = (h1*sigma - rho*p1)/(sigma + 1) > 0"),
+        "{out}"
+    );
 }
 
 #[test]

@@ -42,7 +42,7 @@ pub struct ClosedForms {
     pub c4l: C64,
 }
 
-/// (59) alone ([`WheelsetParams::alpha_prime_closed_form`]), for validation.
+/// (59) alone ([`WheelsetParams::alpha_prime`]), for validation.
 pub fn alpha_prime_closed_form(p: &WheelsetParams) -> f64 {
     p.alpha_prime()
 }
