@@ -1,5 +1,6 @@
 # Default parameters of hopf_wheelset: the paper's section 5 with h3 = h1, p3 = 0 (conical wheel).
-# The node reads this with --ros-args --params-file params/hopf_wheelset.yaml; the CLI with --params.
+# The node reads this with --ros-args --params-file params/hopf_wheelset.yaml (keyed /** so that
+# a node of any name, e.g. -r __node:=front, reads it); the CLI with --params.
 /**:
   ros__parameters:
     a: 41400.0  # A = f k/(m b), yaw-lateral creep stiffness (eq. 48) [s^-2]
