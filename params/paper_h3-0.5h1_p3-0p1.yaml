@@ -1,5 +1,5 @@
 # Paper case (eq. 77): h3 = 0.5*h1, p3 = 0*p1; other values as section 5.
-hopf_wheelset:
+/**:
   ros__parameters:
     a: 41400.0  # A = f k/(m b), yaw-lateral creep stiffness (eq. 48) [s^-2]
     h1: 10.35  # linear rail-profile coefficient (eq. 48) [s^-2]
@@ -14,6 +14,9 @@ hopf_wheelset:
     semi_gauge: 0.7112  # semi-gauge b of the track [m]
     wheel_radius: 0.4572  # rolling radius r [m]
     axle_load: 133500.0  # total axle load W [N]
+    flange_stiffness: 0.0  # lateral flange contact stiffness (0 = no flange, the paper's model) [N/m]
+    flange_clearance: 0.0091  # flangeway clearance at the centred position [m]
+    flange_smoothing: 0.0005  # width of the C2 transition into full flange stiffness [m]
     epsilon_max: 0.5  # largest amplitude parameter epsilon of the sweep [1]
     epsilon_points: 25  # number of epsilon values in the sweep [1]
     weber_tolerance: 1e-11  # relative convergence tolerance of Weber's iteration (44) [1]

@@ -180,6 +180,10 @@ pub mod limits {
     /// arrive in 6 ms; 1700 samples, about 70 kB, never. Requests for more samples are answered with as many as fit, and the answer says
     /// so.
     pub const MAX_SERVICE_REPLY_BYTES: usize = 60_000;
+    /// Smallest initial continuation step (scaled units): the continuation's own smallest step
+    /// (`continuation.rs`, `min_step`). A smaller start caps every step near it, so the
+    /// points coincide (5e-324 gave 2000 identical points).
+    pub const MIN_CONTINUATION_STEP: f64 = 1e-7;
     /// Longest simulated time series (s).
     pub const MAX_SIMULATION_DURATION: f64 = 3600.0;
     /// Smallest relative Weber tolerance: below double-precision round-off the iteration cannot
@@ -579,10 +583,10 @@ pub const PARAMS: &[ParamSpec] = &[
         "1",
         Double,
         Rule::Real {
-            min: Bound::Exclusive(0.0),
+            min: Bound::Inclusive(limits::MIN_CONTINUATION_STEP),
             max: Bound::Inclusive(1.0)
         },
-        "scaled units",
+        "in scaled units, from the continuation's smallest step 1e-7 to 1",
         real,
         "initial pseudo-arclength step (scaled unknowns)"
     ),
@@ -1235,6 +1239,27 @@ mod tests {
                     t.name
                 );
             }
+        }
+    }
+
+    #[test]
+    fn every_field_of_the_set_has_exactly_one_row() {
+        // a field added without its row (or a row without its field) fails here
+        let j = serde_json::to_value(Config::default()).unwrap();
+        let mut fields: Vec<String> = ["wheelset", "branch"]
+            .iter()
+            .flat_map(|g| j[g].as_object().unwrap().keys().cloned())
+            .collect();
+        let mut rows: Vec<String> = PARAMS.iter().map(|p| p.name.to_string()).collect();
+        fields.sort();
+        rows.sort();
+        assert_eq!(fields, rows);
+        for p in PARAMS {
+            let g = match p.group {
+                Group::Wheelset => "wheelset",
+                Group::Settings => "branch",
+            };
+            assert_eq!(j[g][p.name].as_f64(), Some(p.default_value()), "{}", p.name);
         }
     }
 

@@ -11,10 +11,12 @@
 //! - [`hopf`]: the Hopf point, closed forms (55)–(66) beside the numeric eigen-analysis, and the
 //!   first Lyapunov coefficient;
 //! - [`ode`]: the stiff integrator (Radau IIA, order 5) used everywhere;
-//! - [`weber`]: Weber's algorithm, eqs. (30)–(45);
-//! - [`orbit`]: orbits, their amplitudes and the orbit at a requested forward speed;
-//! - [`continuation`]: the branch past Weber's reach (Newton shooting, pseudo-arclength) with
-//!   Floquet multipliers, folds and other special points;
+//! - [`periodic`]: the periodic-orbit problem (shooting residual, exact Jacobian, free
+//!   parameters), its Newton corrector, the orbit record, amplitudes and Floquet multipliers;
+//! - [`branch`]: Weber's algorithm (eqs. 30–45), the continued branch (pseudo-arclength, folds
+//!   and other special points) and the orbit at a requested forward speed on either
+//!   (re-exported as [`weber`], [`continuation`]; [`orbit`] is [`periodic::orbit`]);
+//! - [`control`]: observing progress and cancelling long computations;
 //! - [`model::flange`]: the flange contact force φ(z) of issue 11 (a force law of the model);
 //! - [`mesh`]: step meshes that resolve the flange contact, fixed per Newton solve;
 //! - [`flange_branch`]: the flanged branch, located folds and multiplier crossings, critical speeds;
@@ -25,10 +27,11 @@
 #![allow(clippy::needless_range_loop)]
 #![warn(missing_docs)]
 
+pub mod branch;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod config;
-pub mod continuation;
+pub mod control;
 pub mod figures;
 pub mod flange_branch;
 #[cfg(feature = "plot")]
@@ -37,12 +40,14 @@ pub mod hopf;
 pub mod mesh;
 pub mod model;
 pub mod ode;
-pub mod orbit;
 pub mod parallel;
 pub mod params_file;
+pub mod periodic;
 #[cfg(feature = "plot")]
 pub mod plot;
 #[cfg(feature = "ros")]
 pub mod ros;
 pub mod simulate;
-pub mod weber;
+
+pub use branch::{continuation, weber};
+pub use periodic::orbit;

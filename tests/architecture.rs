@@ -12,17 +12,13 @@ use std::collections::{BTreeMap, BTreeSet};
 /// them. The list may only shrink: a listed item that no longer occurs fails the test too, so
 /// it is struck off when it is fixed. Empty when the redesign is done.
 const NOT_YET_FIXED: &[&str] = &[
-    "circle: orbit <-> weber",
     "long: cli::run",
     "long: cli::run_cases",
     "long: cli::run_continuation",
-    "long: continuation::continue_branch_until",
-    "long: continuation::orbit_between",
     "long: figures::compute",
     "long: ros::node::run",
     "long: ros::node::worker",
     "long: ros::param_services::spawn",
-    "long: weber::solve_epsilon_until",
 ];
 
 fn check_against_known(kind: &str, found: BTreeSet<String>) {
