@@ -42,6 +42,11 @@ enum Command {
     },
     /// The Hopf point: critical speed, frequency, eigenvalues, alpha', l1, criterion (64).
     Hopf(Common),
+    /// The linear critical speed V0, the nonlinear one (the lowest speed with a stable hunting
+    /// orbit: a located fold with a flange on a subcritical wheelset) and the bistable range
+    /// between them, from the continued branch on the contact-resolving mesh, with the located
+    /// folds and multiplier crossings (issue 11).
+    CriticalSpeeds(Common),
     /// The branch of periodic orbits: Weber's algorithm (default, one row per epsilon) or
     /// continuation (Newton shooting + pseudo-arclength, with Floquet multipliers).
     Branch {
@@ -253,6 +258,9 @@ fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
         #[cfg(feature = "ros")]
         Command::Node { args } => crate::ros::run_node(&args),
+        Command::CriticalSpeeds(c) => {
+            crate::flange_branch::cli_report(&load_config(c.params.as_deref(), &c.set)?, c.json)
+        }
         Command::Hopf(c) => {
             let cfg = load_config(c.params.as_deref(), &c.set)?;
             let h = hopf::analyse(&cfg.wheelset).map_err(|e| e.to_string())?;

@@ -1019,3 +1019,58 @@ mod tests {
         assert!(changes(a, b, 0) && !changes(a, b, 3));
     }
 }
+
+/// The `critical-speeds` command's output for `cfg` (text, or JSON with `json`): the Hopf point,
+/// the critical speeds, the located special points with their orbits (SI amplitudes and flange
+/// penetration), and why the branch ended. Text only here, at the CLI's edge.
+#[cfg(feature = "cli")]
+pub fn cli_report(cfg: &crate::config::Config, json: bool) -> Result<(), String> {
+    let p = &cfg.wheelset;
+    let h = crate::hopf::analyse(p).map_err(|e| e.to_string())?;
+    let prob = Problem::new(p, &h, cfg.branch.continuation_steps_per_period);
+    let b = prob.branch(&cfg.branch).map_err(|e| e.to_string())?;
+    let c = b.critical_speeds();
+    if json {
+        let v = serde_json::json!({
+            "critical_speeds": c,
+            "special_points": b.special_points,
+            "points": b.points.len(),
+            "end": b.end,
+            "hopf": b.hopf,
+        });
+        println!("{v}");
+        return Ok(());
+    }
+    println!(
+        "linear critical speed V0      {:.9} m/s (Hopf point, {})",
+        c.linear,
+        if h.supercritical {
+            "supercritical"
+        } else {
+            "subcritical"
+        }
+    );
+    match c.nonlinear {
+        Some(v) => println!(
+            "nonlinear critical speed      {v:.9} m/s (set by: {})",
+            c.nonlinear_from
+        ),
+        None => println!("nonlinear critical speed      none: no stable orbit on the branch"),
+    }
+    match c.bistable_range {
+        Some([lo, hi]) => println!("bistable range                {lo:.6} to {hi:.6} m/s"),
+        None => println!("bistable range                none"),
+    }
+    for sp in &b.special_points {
+        let o = &sp.orbit;
+        println!(
+            "{:<16} V = {:.12} m/s (golden-section check {}), T = {:.9} s, max|y| = {:.6} mm, penetration {:.4} mm, multiplier {:.6}{:+.6}i, stable after: {}",
+            sp.kind.name(), o.speed,
+            sp.bisection_speed.map_or("-".into(), |v| format!("{v:.12}")),
+            o.period, o.lateral_amplitude_m * 1e3, o.flange_penetration_m * 1e3,
+            o.floquet_multiplier.re, o.floquet_multiplier.im, sp.stable_after
+        );
+    }
+    println!("branch: {} orbits, ended at {:?}", b.points.len(), b.end);
+    Ok(())
+}

@@ -1,0 +1,80 @@
+//! `hopf-wheelset critical-speeds` and the flange parameters' refusals from the CLI (issue 11).
+
+use std::process::Command;
+
+fn cli(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_hopf-wheelset"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn critical_speeds_of_the_worn_profile_in_json_and_text() {
+    let (code, out, err) = cli(&[
+        "critical-speeds",
+        "--params",
+        "params/flange_worn.yaml",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let c = &v["critical_speeds"];
+    let nl = c["nonlinear"].as_f64().unwrap();
+    // the fold located in tests/flange.rs (docs/decisions/flange-mesh.md)
+    assert!((nl / 2.775427204707 - 1.0).abs() < 1e-10, "{nl}");
+    assert_eq!(c["nonlinear_from"], "fold");
+    assert!((c["linear"].as_f64().unwrap() / 3.1784559897 - 1.0).abs() < 1e-9);
+    assert_eq!(c["bistable_range"][0].as_f64().unwrap(), nl);
+    let fold = &v["special_points"][0];
+    assert_eq!(fold["kind"], "fold");
+    let pen = fold["orbit"]["flange_penetration_m"].as_f64().unwrap();
+    assert!(pen > 0.0 && pen < 5e-5, "{pen}");
+    let (code, out, err) = cli(&["critical-speeds", "--params", "params/flange_worn.yaml"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("nonlinear critical speed      2.775427205 m/s (set by: fold)"),
+        "{out}"
+    );
+    assert!(
+        out.contains("bistable range                2.775427 to 3.178456 m/s"),
+        "{out}"
+    );
+    // the paper's wheelset without a flange: supercritical, both speeds V0
+    let (code, out, _) = cli(&["critical-speeds"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("(set by: hopf)") && out.contains("bistable range                none"));
+}
+
+#[test]
+fn flange_parameters_are_refused_with_the_rule() {
+    for (set, want) in [
+        ("flange_stiffness=-1", "invalid parameter `flange_stiffness` = -1: must be >= 0 N/m"),
+        ("flange_stiffness=inf", "invalid parameter `flange_stiffness` = inf: must be a finite number"),
+        ("flange_clearance=0", "invalid parameter `flange_clearance` = 0: must be positive"),
+        ("flange_clearance=-0.01", "invalid parameter `flange_clearance` = -0.01: must be positive"),
+        ("flange_smoothing=0", "invalid parameter `flange_smoothing` = 0: must be positive"),
+        (
+            "flange_smoothing=0.0091",
+            "invalid parameter `flange_smoothing` = 0.0091: flange_smoothing/flange_clearance = 1.000000: the smoothing must be below the clearance",
+        ),
+    ] {
+        let (code, out, err) = cli(&["critical-speeds", "-p", set]);
+        assert_ne!(code, 0, "{set} accepted: {out}");
+        assert!(err.contains(want), "{set}: {err}");
+        assert!(out.is_empty());
+    }
+    // the same rule when the clearance shrinks below the smoothing: it names the clearance
+    let (code, _, err) = cli(&["hopf", "-p", "flange_clearance=0.0004"]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("`flange_clearance` = 0.0004") && err.contains("below the clearance"),
+        "{err}"
+    );
+}
