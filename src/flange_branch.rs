@@ -977,49 +977,6 @@ pub fn envelope(
     Ok((out, x))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn ms(a: C64, b: C64, c: C64) -> [C64; 4] {
-        [C64::new(1.0, 0.0), a, b, c]
-    }
-
-    #[test]
-    fn test_functions_change_sign_at_each_kind_of_crossing() {
-        let r = |x: f64| C64::new(x, 0.0);
-        let changes = |a: [f64; 4], b: [f64; 4], k: usize| a[k].signum() != b[k].signum();
-        // a real multiplier through +1 (fold or branch point)
-        let (a, b) = (
-            test_functions(&ms(r(0.99), r(1e-16), r(0.0)), 0.1),
-            test_functions(&ms(r(1.01), r(1e-16), r(0.0)), 0.1),
-        );
-        assert!(changes(a, b, 1) && !changes(a, b, 2) && a[3].is_nan());
-        // through -1: period doubling only
-        let (a, b) = (
-            test_functions(&ms(r(-0.98), r(0.3), r(0.0)), 0.1),
-            test_functions(&ms(r(-1.02), r(0.3), r(0.0)), 0.1),
-        );
-        assert!(changes(a, b, 2) && !changes(a, b, 1));
-        // a complex pair through the unit circle: torus only
-        let pair = |rad: f64| {
-            let z = C64::from_polar(rad, 1.1);
-            ms(z, z.conj(), r(1e-12))
-        };
-        let (a, b) = (
-            test_functions(&pair(0.97), 0.1),
-            test_functions(&pair(1.03), 0.1),
-        );
-        assert!(changes(a, b, 3) && !changes(a, b, 1) && !changes(a, b, 2));
-        // the tangent's Γ component is the fold's
-        let (a, b) = (
-            test_functions(&pair(0.97), 0.1),
-            test_functions(&pair(0.97), -0.1),
-        );
-        assert!(changes(a, b, 0) && !changes(a, b, 3));
-    }
-}
-
 /// The `critical-speeds` command's output for `cfg` (text, or JSON with `json`): the Hopf point,
 /// the critical speeds, the located special points with their orbits (SI amplitudes and flange
 /// penetration), and why the branch ended. Text only here, at the CLI's edge.
@@ -1073,4 +1030,47 @@ pub fn cli_report(cfg: &crate::config::Config, json: bool) -> Result<(), String>
     }
     println!("branch: {} orbits, ended at {:?}", b.points.len(), b.end);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ms(a: C64, b: C64, c: C64) -> [C64; 4] {
+        [C64::new(1.0, 0.0), a, b, c]
+    }
+
+    #[test]
+    fn test_functions_change_sign_at_each_kind_of_crossing() {
+        let r = |x: f64| C64::new(x, 0.0);
+        let changes = |a: [f64; 4], b: [f64; 4], k: usize| a[k].signum() != b[k].signum();
+        // a real multiplier through +1 (fold or branch point)
+        let (a, b) = (
+            test_functions(&ms(r(0.99), r(1e-16), r(0.0)), 0.1),
+            test_functions(&ms(r(1.01), r(1e-16), r(0.0)), 0.1),
+        );
+        assert!(changes(a, b, 1) && !changes(a, b, 2) && a[3].is_nan());
+        // through -1: period doubling only
+        let (a, b) = (
+            test_functions(&ms(r(-0.98), r(0.3), r(0.0)), 0.1),
+            test_functions(&ms(r(-1.02), r(0.3), r(0.0)), 0.1),
+        );
+        assert!(changes(a, b, 2) && !changes(a, b, 1));
+        // a complex pair through the unit circle: torus only
+        let pair = |rad: f64| {
+            let z = C64::from_polar(rad, 1.1);
+            ms(z, z.conj(), r(1e-12))
+        };
+        let (a, b) = (
+            test_functions(&pair(0.97), 0.1),
+            test_functions(&pair(1.03), 0.1),
+        );
+        assert!(changes(a, b, 3) && !changes(a, b, 1) && !changes(a, b, 2));
+        // the tangent's Γ component is the fold's
+        let (a, b) = (
+            test_functions(&pair(0.97), 0.1),
+            test_functions(&pair(0.97), -0.1),
+        );
+        assert!(changes(a, b, 0) && !changes(a, b, 3));
+    }
 }
