@@ -50,6 +50,7 @@ fn main() {
         fmt(a),
         fmt(b)
     );
+    flange_case(reps);
     let h = analyse(&p).unwrap();
     let cfg = Config::default();
     let n = cfg.branch.steps_per_period;
@@ -331,4 +332,40 @@ fn cost_curves(cfg: &Config, quick: bool) {
         );
         prev = Some(t);
     }
+}
+
+/// Issue 11: the Hopf point, the flanged branch to 3 V0 and its located fold for
+/// `params/flange_worn.yaml` (p3 = 2.0e6 s^-2, flange 1.46e7 N/m), at the default 100 base steps;
+/// the fold's error against the same computation with 4x the steps.
+fn flange_case(reps: usize) {
+    use hopf_wheelset::flange_branch::{Problem, SpecialKind};
+    let p = WheelsetParams {
+        p3: 2.0e6,
+        flange_stiffness: 1.46e7,
+        ..WheelsetParams::paper()
+    };
+    let settings = Config::default().branch;
+    let fold = |base: usize| {
+        let h = analyse(&p).unwrap();
+        let b = Problem::new(&p, &h, base).branch(&settings).unwrap();
+        let f = b
+            .special_points
+            .iter()
+            .find(|s| s.kind == SpecialKind::Fold)
+            .map(|s| s.orbit.speed)
+            .unwrap();
+        (f, b.points.len())
+    };
+    let (a, m) = time(reps.min(5), || fold(100));
+    let ((v, n), (v4, _)) = (fold(100), fold(400));
+    println!(
+        "{:<46} {:>12} {:>12}",
+        format!("flange_worn: Hopf + branch ({n} pts) + fold"),
+        fmt(a),
+        fmt(m)
+    );
+    println!(
+        "    fold at {v:.12} m/s, {:.1e} relative from 4x the steps",
+        (v / v4 - 1.0).abs()
+    );
 }

@@ -36,7 +36,7 @@ pub type Mat4 = Matrix4<f64>;
 /// speed `V = f·k/(m·Γ)`; `semi_gauge` `b` is the unit of `z = y/b`. `semi_gauge`,
 /// `wheel_radius` and `axle_load` are kept for the record (the profile coefficients are given
 /// directly, as in the paper's section 5) and used by no computation. The flange (issue 11,
-/// [`crate::flange`]) is given in SI and enters as `K = flange_stiffness/mass`,
+/// [`crate::model::flange`]) is given in SI and enters as `K = flange_stiffness/mass`,
 /// `d = flange_clearance/semi_gauge`, `w = flange_smoothing/semi_gauge`: with a flange, `mass`
 /// and `semi_gauge` enter the computation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
