@@ -85,13 +85,6 @@ pub mod limits {
     pub const STEPS_PER_PERIOD: (usize, usize) = (16, 100_000);
     /// Most samples in a time series or an orbit.
     pub const MAX_SAMPLES: usize = 100_000;
-    /// Largest `~/get_orbit` answer (bytes of CDR): below RustDDS's 64 kB fragmentation
-    /// threshold, because a fragmented reply from RustDDS 0.15.1 never reaches a Fast DDS client
-    /// (RustDDS writes a stray byte into every DATA_FRAG with inline QoS, and a reply has
-    /// inline QoS: docs/decisions/get-orbit-reply-cap.md). Measured: 1500 samples, about 62 kB,
-    /// arrive in 6 ms; 1700 samples, about 70 kB, never. Requests for more samples are answered with as many as fit, and the answer says
-    /// so.
-    pub const MAX_SERVICE_REPLY_BYTES: usize = 60_000;
     /// Longest simulated time series (s).
     pub const MAX_SIMULATION_DURATION: f64 = 3600.0;
 }

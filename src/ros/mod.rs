@@ -5,12 +5,16 @@
 //! - [`messages`]: serde mirrors of `msg/` (`hopf_wheelset_msgs`);
 //! - [`params`]: the parameter bridge (ROS parameters ↔ [`crate::config::Config`]);
 //! - [`param_services`]: the six `rcl_interfaces` parameter services, served by the node;
-//! - [`node`]: publishers, the service, and the computation worker.
+//! - [`node`]: publishers, the service, and the computation worker;
+//! - [`replies`]: every service reply bounded (at most 4 MiB; a refusal that says why instead);
+//! - [`watchdog`]: exits the node if a DDS thread has ended, rather than run deaf.
 
 pub mod args;
 pub mod messages;
 pub mod node;
 pub mod param_services;
 pub mod params;
+pub mod replies;
+pub mod watchdog;
 
 pub use node::run_node;

@@ -167,6 +167,11 @@ async fn run(
 ) -> Result<(), String> {
     let ctx = Context::with_options(ContextOptions::new().domain_id(domain))
         .map_err(|e| format!("cannot create the DDS participant: {e:?}"))?;
+    super::watchdog::start(
+        ctx.domain_participant().background_threads_probe(),
+        logger_name(&private_namespace(&ros)),
+    )
+    .map_err(|e| format!("cannot start the DDS watchdog: {e}"))?;
     let (bridge, jobs) = Bridge::new(config);
     let bridge = Arc::new(bridge);
     // the parameter services are the node's own (param_services: requests drained as they
@@ -561,29 +566,42 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
         }
     };
     let asked = usize::try_from(req.sample_count).unwrap_or(usize::MAX);
-    let n = if asked == 0 {
-        0
-    } else {
-        // as many samples as fit one unfragmented answer, for however many orbits there are
-        match continuation::orbits_at_speed(&c.job.config, branch, req.speed, 0) {
-            Ok(o) => asked.min(samples_that_fit(o.len())),
-            Err(e) => return GetOrbitResponse::failure(rev, e),
+    // the orbits are solved once, then sampled with as many samples as fit one answer for
+    // however many orbits there are (they used to be solved twice: once to count them)
+    let cfg = &c.job.config;
+    let solved = continuation::orbits_at_speed(cfg, branch, req.speed, 0).and_then(|mut orbits| {
+        let n = asked.min(samples_that_fit(orbits.len()));
+        crate::orbit::check_request(&branch.hopf, req.speed, n)?;
+        if n > 0 {
+            for o in &mut orbits {
+                o.samples = crate::orbit::orbit_samples(
+                    &cfg.wheelset,
+                    o.gamma,
+                    &crate::model::State::from(o.initial_state),
+                    o.period,
+                    n,
+                    cfg.branch.steps_per_period,
+                    &mut crate::ode::Stats::default(),
+                )
+                .map_err(|e| e.to_string())?;
+            }
         }
-    };
-    let capped = if asked > n {
-        format!(" (sample_count {asked} capped to {n}: the most one answer carries)")
-    } else {
-        String::new()
-    };
-    match continuation::orbits_at_speed(&c.job.config, branch, req.speed, n) {
+        Ok((n, orbits))
+    });
+    match solved {
         Err(e) => GetOrbitResponse::failure(rev, e),
-        Ok(orbits) => GetOrbitResponse {
+        Ok((n, orbits)) => GetOrbitResponse {
             success: true,
             message: format!(
-                "{} orbit{} at V = {} m/s{capped}: {}",
+                "{} orbit{} at V = {} m/s{}: {}",
                 orbits.len(),
                 if orbits.len() == 1 { "" } else { "s" },
                 req.speed,
+                if asked > n {
+                    format!(" (sample_count {asked} capped to {n}: the most one answer carries)")
+                } else {
+                    String::new()
+                },
                 orbits
                     .iter()
                     .map(|o| format!(
@@ -602,12 +620,14 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
 }
 
 /// Samples per orbit that keep an answer with `orbits` orbits within
-/// [`crate::config::limits::MAX_SERVICE_REPLY_BYTES`]: a sample is 40 bytes of CDR, an orbit's
-/// other fields about 250, the message and the rest of the response under 2 kB.
+/// [`super::replies::MAX_SERVICE_REPLY_BYTES`] (a sample is 40 bytes of CDR, an orbit's other
+/// fields about 250, the message and the rest of the response under 2 kB), and within
+/// [`crate::config::limits::MAX_SAMPLES`].
 fn samples_that_fit(orbits: usize) -> usize {
-    use crate::config::limits::MAX_SERVICE_REPLY_BYTES;
+    use super::replies::MAX_SERVICE_REPLY_BYTES;
     let k = orbits.max(1);
-    let n = MAX_SERVICE_REPLY_BYTES.saturating_sub(2048 + 256 * k) / (40 * k);
+    let n = (MAX_SERVICE_REPLY_BYTES.saturating_sub(2048 + 256 * k) / (40 * k))
+        .min(crate::config::limits::MAX_SAMPLES);
     if n < 2 {
         0
     } else {
@@ -685,6 +705,8 @@ async fn serve_orbits(
             let resp = tokio::task::spawn_blocking(move || answer(cur.as_deref(), &req))
                 .await
                 .unwrap_or_else(|e| GetOrbitResponse::failure(rev, format!("internal error: {e}")));
+            // bounded by construction (the sample count is capped to fit; this is the defence)
+            let (resp, _) = super::replies::bounded(resp, "get_orbit");
             if !resp.success {
                 log.info(&format!(
                     "get_orbit at {speed} m/s refused: {}",
@@ -703,8 +725,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_capped_answer_fits_one_unfragmented_message() {
-        use crate::config::limits::MAX_SERVICE_REPLY_BYTES;
+    fn a_capped_answer_fits_one_reply() {
+        use super::super::replies::{cdr_size, MAX_SERVICE_REPLY_BYTES};
         let cfg = crate::config::Config::default();
         let h = hopf::analyse(&cfg.wheelset).unwrap();
         let b = crate::continuation::continued_branch(&cfg, &h).unwrap();
@@ -722,30 +744,39 @@ mod tests {
         let r = answer(Some(&cur), &req);
         assert!(r.success, "{}", r.message);
         let n = r.orbits[0].samples.len();
-        assert!(n > 1000, "{n} samples");
+        assert_eq!(
+            n,
+            crate::config::limits::MAX_SAMPLES,
+            "one orbit at its most samples"
+        );
         assert!(
             r.message.contains(&format!("capped to {n}")),
             "{}",
             r.message
         );
-        // the reply as it goes on the wire (CDR, little endian), without its 24-byte header
-        let mut bytes = Vec::new();
-        ros2_client::dds::rustdds::serialization::to_writer_with_rep_id(
-            &mut bytes,
-            &r,
-            ros2_client::dds::rustdds::RepresentationIdentifier::CDR_LE,
+        // the reply as it goes on the wire (CDR, little endian)
+        let bytes = cdr_size(&r);
+        assert!(bytes <= MAX_SERVICE_REPLY_BYTES, "{bytes} bytes");
+        assert!(bytes > MAX_SERVICE_REPLY_BYTES / 2, "{bytes} bytes");
+        // sampled after the solve as the core samples while solving: the same numbers
+        let direct = crate::continuation::orbits_at_speed(
+            &cur.job.config,
+            cur.continued.as_ref().unwrap(),
+            5.0,
+            64,
         )
         .unwrap();
-        assert!(
-            bytes.len() <= MAX_SERVICE_REPLY_BYTES,
-            "{} bytes",
-            bytes.len()
+        let once = answer(
+            Some(&cur),
+            &GetOrbitRequest {
+                speed: 5.0,
+                sample_count: 64,
+            },
         );
-        assert!(
-            bytes.len() > MAX_SERVICE_REPLY_BYTES / 2,
-            "{} bytes",
-            bytes.len()
-        );
+        assert_eq!(once.orbits.len(), direct.len());
+        for (a, b) in once.orbits.iter().zip(&direct) {
+            assert_eq!(*a, messages::Orbit::from(b));
+        }
         // a request within the cap is served as asked
         let r = answer(
             Some(&cur),

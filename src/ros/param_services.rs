@@ -17,6 +17,7 @@
 
 use super::node::{receive_requests, service_qos, Log};
 use super::params::Bridge;
+use super::replies::{self, Bounded};
 use crate::config::{self, ParamKind};
 use crate::params_file::USE_SIM_TIME;
 use ros2_client::parameters::raw;
@@ -79,7 +80,7 @@ fn serve<Req, Resp>(
     answer: impl Fn(Req) -> Resp + Send + 'static,
 ) where
     Req: Message + Send + Sync + 'static,
-    Resp: Message + Send + Sync + 'static,
+    Resp: Message + Bounded + Send + Sync + 'static,
     Server<Req, Resp>: Send + Sync,
 {
     let server = Arc::new(server);
@@ -87,7 +88,11 @@ fn serve<Req, Resp>(
     tokio::spawn(receive_requests(Arc::clone(&server), tx, what, log.clone()));
     tokio::spawn(async move {
         while let Some((id, req)) = rx.recv().await {
-            let resp = answer(req);
+            // bounded by construction: a reply too large becomes a refusal that says why
+            let (resp, refused) = replies::bounded(answer(req), what);
+            if let Some(why) = refused {
+                log.warn(&why);
+            }
             if let Err(e) = server.async_send_response(id, resp).await {
                 log.warn(&format!("{what}: sending the response failed: {e:?}"));
             }
@@ -216,9 +221,13 @@ pub fn spawn(servers: ParamServers, node: Arc<Node>, bridge: Arc<Bridge>, log: L
                 .collect(),
         },
     );
-    let (n, m) = (Arc::clone(&node), Arc::clone(&one_at_a_time));
+    let (n, m, slog) = (Arc::clone(&node), Arc::clone(&one_at_a_time), log.clone());
     serve(servers.set, "set_parameters", log.clone(), move |req| {
         let _one = lock(&m);
+        if let Some(why) = replies::set_request_too_large("set_parameters", &req.parameter) {
+            slog.warn(&why);
+            return SetParametersResponse { results: vec![] }.refusal(&why);
+        }
         SetParametersResponse {
             results: req
                 .parameter
@@ -251,6 +260,18 @@ pub fn spawn(servers: ParamServers, node: Arc<Node>, bridge: Arc<Bridge>, log: L
         log.clone(),
         move |req| {
             let _one = lock(&m);
+            if let Some(why) =
+                replies::set_request_too_large("set_parameters_atomically", &req.parameter)
+            {
+                alog.warn(&why);
+                return SetParametersAtomicallyResponse {
+                    result: raw::SetParametersResult {
+                        successful: false,
+                        reason: String::new(),
+                    },
+                }
+                .refusal(&why);
+            }
             // a name given twice: the last value wins (as in rclcpp), stored once
             let mut changes: Vec<(String, ParameterValue)> = Vec::new();
             for p in req.parameter {
