@@ -533,8 +533,9 @@ fn get_orbit_answers_at_several_speeds_like_the_cli_and_refuses_bad_requests() {
         );
         assert!(r["orbits"].as_array().unwrap().is_empty());
     }
-    // capped to what fits one unfragmented DDS message (60 kB: about 1440 samples for one
-    // orbit; a fragmented reply from RustDDS never reaches a Fast DDS client), and delivered
+    // capped to what fits one reply (4 MiB, src/ros/replies.rs: one orbit's 100 000 samples,
+    // fewer each with several orbits; fragmented replies arrive since RustDDS patch 3), and
+    // delivered
     for (i, (v, n)) in capped.iter().enumerate() {
         let r = &resp[good.len() + bad.len() + i];
         assert_eq!(r["success"], Value::Bool(true), "{v} m/s: {}", r["message"]);
@@ -546,7 +547,7 @@ fn get_orbit_answers_at_several_speeds_like_the_cli_and_refuses_bad_requests() {
             .and_then(|rest| rest.split(':').next())
             .and_then(|c| c.parse().ok())
             .unwrap_or_else(|| panic!("`{m}` should say `{key}N`"));
-        assert!((1000..=1500).contains(&cap), "{m}");
+        assert!((25_000..=100_000).contains(&cap), "{m}");
         for o in r["orbits"].as_array().unwrap() {
             assert_eq!(o["samples"].as_array().unwrap().len(), cap);
         }

@@ -413,6 +413,11 @@ impl PeerProc {
         self.stderr.lock().unwrap().clone()
     }
 
+    /// The peer's process id (the Python interpreter: the shell `exec`s it).
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
     /// SIGKILL: the peer vanishes without saying goodbye (no DDS participant disposal).
     pub fn kill9(&mut self) {
         let _ = self.child.kill();

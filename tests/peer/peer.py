@@ -11,7 +11,8 @@ event (discovery, a sample, a response), never a fixed sleep.
   orbit NODE N@SPEED ...  call ~/get_orbit for each request (N samples at SPEED m/s)
   set NODE NAME VALUE ... set parameters through NODE/set_parameters (as `ros2 param set`),
                           report each result, then the latched branch that follows
-  burst NODE NAME V1 V2 . set NAME to the values in quick pairs; every branch seen
+  burst NODE NAME V1 V2 . set NAME to the values in quick pairs; every branch seen (--all: each
+                          pair waits for all four latched topics, not only branch and hopf_point)
   graph NODE              node list + list/get/describe parameters, parameter types
   atomic NODE NAME VALUE ...
                           set the pairs in one SetParametersAtomically call, read them back
@@ -32,6 +33,20 @@ event (discovery, a sample, a response), never a fixed sleep.
                           set NAME:=V1 (a long sweep), set V2 as soon as the first ~/branch_point
                           of V1 arrives (mid-sweep), set V3 as soon as V2's ~/branch arrives (its
                           continuation running); every latched message and point seen, in order
+  get_many NODE --count N  one GetParameters call asking for N names (mass, h3,
+                          epsilon_points, then unknown ones): what came back, how long it took,
+                          and the node's /rosout lines meanwhile
+  set_many NODE --count N [--name-length L]
+                          one SetParameters call of N unknown names (no_such_parameter_I, or
+                          names of L letters) set to 1.0: the results, the round trip
+  orbit_summary NODE N@SPEED
+                          one ~/get_orbit call (after a first one without samples, to connect);
+                          the answer without the samples but their count and three of them
+                          (first, middle, last), and the round trip
+  late NODE --durability transient_local|volatile [--linger S]
+                          a late subscriber (depth 1) of the four latched topics: every message
+                          received (topic, revision, time), until all four came (transient
+                          local) or the publishers matched (volatile), then S seconds more
 NODE is the fully qualified node name, e.g. /hopf_wheelset or /rig/front. --name NAME names the
 peer's own node (default peer_<subcommand>).
 """
@@ -238,9 +253,13 @@ def cmd_burst(node, a):
     """Set NAME to the VALUES two at a time: the second change of a pair follows the first at
     once (superseding its computation), then wait for the pair's branch. Record every latched
     branch / hopf_point that arrives."""
-    branches, hopfs = [], []
+    branches, hopfs, series, continued = [], [], [], []
     node.create_subscription(Branch, f'{a.node}/branch', branches.append, LATCHED)
     node.create_subscription(HopfPoint, f'{a.node}/hopf_point', hopfs.append, LATCHED)
+    if a.all:
+        node.create_subscription(TimeSeries, f'{a.node}/time_series', series.append, LATCHED)
+        node.create_subscription(ContinuedBranch, f'{a.node}/continued_branch',
+                                 continued.append, LATCHED)
     spin_until(node, lambda: branches and hopfs, a.timeout, 'the current branch and hopf_point')
     base = branches[-1].hopf.parameters_revision
     t_start = time.monotonic()
@@ -254,6 +273,10 @@ def cmd_burst(node, a):
         spin_until(node, lambda: branches[-1].hopf.parameters_revision == rev
                    and hopfs[-1].parameters_revision == rev, a.timeout,
                    f'branch and hopf_point of revision {rev}')
+        if a.all:
+            spin_until(node, lambda: series and series[-1].parameters_revision == rev
+                       and continued and continued[-1].hopf.parameters_revision == rev,
+                       a.timeout, f'time_series and continued_branch of revision {rev}')
     return {'base': base, 'results': results,
             'branch_revisions': [b.hopf.parameters_revision for b in branches],
             'hopf_revisions': [h.parameters_revision for h in hopfs],
@@ -499,6 +522,91 @@ def cmd_atomic(node, a):
                        for n, v in zip(names, got.values)}}
 
 
+def rosout_of(node, target):
+    logs = []
+    node.create_subscription(Log, '/rosout', logs.append, ROSOUT)
+    logger = target.lstrip('/').replace('/', '.')
+    return lambda: [{'level': l.level, 'msg': l.msg} for l in logs if l.name == logger]
+
+
+def cmd_get_many(node, a):
+    known = ['mass', 'h3', 'epsilon_points']
+    names = (known + [f'no_such_parameter_{i}' for i in range(a.count)])[:a.count]
+    lines = rosout_of(node, a.node)
+    cli = node.create_client(GetParameters, f'{a.node}/get_parameters')
+    resp, dt = call(node, cli, GetParameters.Request(names=names), a.timeout,
+                    f'{a.node}/get_parameters')
+    # the node logs a refusal at once; give its /rosout line a moment (bounded)
+    t = time.monotonic()
+    while time.monotonic() - t < a.linger:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    v = resp.values
+    return {'asked': len(names), 'count': len(v), 'round_trip': dt,
+            'types': [x.type for x in v[:3]], 'first': [to_py(x.double_value) for x in v[:2]],
+            'not_set': sum(1 for x in v[3:] if x.type == ParameterType.PARAMETER_NOT_SET),
+            'rosout': lines()}
+
+
+def cmd_set_many(node, a):
+    if a.name_length:
+        names = [chr(ord('a') + i % 26) * a.name_length for i in range(a.count)]
+    else:
+        names = [f'no_such_parameter_{i}' for i in range(a.count)]
+    req = SetParameters.Request()
+    for n in names:
+        req.parameters.append(Parameter(name=n, value=param_value('1.0')))
+    cli = node.create_client(SetParameters, f'{a.node}/set_parameters')
+    resp, dt = call(node, cli, req, a.timeout, f'{a.node}/set_parameters')
+    return {'round_trip': dt, 'names': len(names),
+            'results': [{'successful': r.successful, 'reason': r.reason} for r in resp.results]}
+
+
+def cmd_orbit_summary(node, a):
+    cli = node.create_client(GetOrbit, f'{a.node}/get_orbit')
+    req = orbit_request(a.request)
+    # a first call right after discovery can wait up to 3 s for Fast DDS to repair the request
+    # (docs/ros.md, Known limitations): connect with a small call, then measure
+    call(node, cli, GetOrbit.Request(speed=req.speed, sample_count=0), a.timeout,
+         f'{a.node}/get_orbit')
+    resp, dt = call(node, cli, req, a.timeout, f'{a.node}/get_orbit')
+    orbits = []
+    for o in resp.orbits:
+        d = to_py(o)
+        n = len(o.samples)
+        d['samples'] = [to_py(o.samples[i]) for i in sorted({0, n // 2, n - 1})] if n else []
+        d['sample_count'] = n
+        orbits.append(d)
+    return {'success': resp.success, 'message': resp.message, 'round_trip': dt,
+            'parameters_revision': resp.parameters_revision, 'orbits': orbits}
+
+
+def cmd_late(node, a):
+    durability = {'transient_local': DurabilityPolicy.TRANSIENT_LOCAL,
+                  'volatile': DurabilityPolicy.VOLATILE}[a.durability]
+    qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=durability,
+                     history=HistoryPolicy.KEEP_LAST)
+    got = []
+    t0 = time.monotonic()
+
+    def keep(topic):
+        return lambda m: got.append({'topic': topic, 'revision': revision_of(topic, m),
+                                     't': time.monotonic() - t0})
+    for topic, ty in LATCHED_TOPICS:
+        node.create_subscription(ty, f'{a.node}/{topic}', keep(topic), qos)
+    if a.durability == 'transient_local':
+        spin_until(node, lambda: {g['topic'] for g in got} == {t for t, _ in LATCHED_TOPICS},
+                   a.timeout, 'a message on each latched topic')
+    else:
+        spin_until(node, lambda: all(node.count_publishers(f'{a.node}/{t}') > 0
+                                     for t, _ in LATCHED_TOPICS),
+                   a.timeout, 'the latched publishers')
+    matched = time.monotonic() - t0
+    t = time.monotonic()
+    while time.monotonic() - t < a.linger:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return {'messages': got, 'matched': matched}
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument('--timeout', type=float, default=30.0)
@@ -510,7 +618,7 @@ def main():
     s = sub.add_parser('set'); s.add_argument('node'); s.add_argument('pairs', nargs='+')
     s.add_argument('--wait-revision', type=int)
     s = sub.add_parser('burst'); s.add_argument('node'); s.add_argument('name')
-    s.add_argument('values', nargs='+')
+    s.add_argument('values', nargs='+'); s.add_argument('--all', action='store_true')
     s = sub.add_parser('graph'); s.add_argument('node')
     s = sub.add_parser('atomic'); s.add_argument('node'); s.add_argument('pairs', nargs='+')
     s = sub.add_parser('params_client'); s.add_argument('node')
@@ -527,6 +635,16 @@ def main():
     s = sub.add_parser('hold'); s.add_argument('node'); s.add_argument('--orbit')
     s = sub.add_parser('supersede'); s.add_argument('node'); s.add_argument('name')
     s.add_argument('v1'); s.add_argument('v2'); s.add_argument('v3')
+    s.add_argument('--linger', type=float, default=1.0)
+    s = sub.add_parser('get_many'); s.add_argument('node')
+    s.add_argument('--count', type=int, required=True)
+    s.add_argument('--linger', type=float, default=0.5)
+    s = sub.add_parser('set_many'); s.add_argument('node')
+    s.add_argument('--count', type=int, required=True)
+    s.add_argument('--name-length', type=int, default=0)
+    s = sub.add_parser('orbit_summary'); s.add_argument('node'); s.add_argument('request')
+    s = sub.add_parser('late'); s.add_argument('node')
+    s.add_argument('--durability', choices=['transient_local', 'volatile'], required=True)
     s.add_argument('--linger', type=float, default=1.0)
     p.add_argument('--name')
     a = p.parse_args()
