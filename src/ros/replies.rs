@@ -127,7 +127,7 @@ const RESULT_BOUND: usize = 1024;
 
 /// Why a `set_parameters` / `set_parameters_atomically` request with `params` is refused
 /// before anything is applied, if its reply could exceed [`MAX_SERVICE_REPLY_BYTES`] (each
-/// result is bounded by twice its parameter's name and value plus [`RESULT_BOUND`]).
+/// result is bounded by twice its parameter's name and value plus `RESULT_BOUND`, 1 kB).
 pub fn set_request_too_large(what: &str, params: &[raw::Parameter]) -> Option<String> {
     let bound: usize = params
         .iter()
