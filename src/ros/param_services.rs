@@ -16,6 +16,7 @@
 //! set action and publishes `/parameter_events`.
 
 use super::params::Bridge;
+use super::replies::{self, Bounded};
 use crate::config::{self, ParamKind};
 use crate::params_file::USE_SIM_TIME;
 use ros2_client::parameters::raw;
@@ -35,7 +36,8 @@ use std::sync::{Arc, Mutex, MutexGuard};
 /// and answers each with `answer`, in arrival order. The node provides it (its request drain),
 /// so that these services depend on nothing of the node but this.
 pub trait Serve {
-    /// Serves `server` (`what` names it in the log) with `answer`.
+    /// Serves `server` (`what` names it in the log) with `answer`, each reply bounded
+    /// ([`replies::bounded`]: too large, it becomes a refusal that says why).
     fn serve<Req, Resp>(
         &self,
         server: Server<Req, Resp>,
@@ -43,7 +45,7 @@ pub trait Serve {
         answer: impl Fn(Req) -> Resp + Send + 'static,
     ) where
         Req: Message + Send + Sync + 'static,
-        Resp: Message + Send + Sync + 'static,
+        Resp: Message + Bounded + Send + Sync + 'static,
         Server<Req, Resp>: Send + Sync;
 }
 
@@ -218,9 +220,17 @@ pub fn spawn(
                 .collect(),
         }
     });
-    let (n, m) = (Arc::clone(&node), Arc::clone(&one_at_a_time));
+    let (n, m, w) = (
+        Arc::clone(&node),
+        Arc::clone(&one_at_a_time),
+        Arc::clone(&warn),
+    );
     serve.serve(servers.set, "set_parameters", move |req| {
         let _one = lock(&m);
+        if let Some(why) = replies::set_request_too_large("set_parameters", &req.parameter) {
+            w(&why);
+            return SetParametersResponse { results: vec![] }.refusal(&why);
+        }
         SetParametersResponse {
             results: req
                 .parameter
@@ -251,6 +261,18 @@ pub fn spawn(
         "set_parameters_atomically",
         move |req| {
             let _one = lock(&m);
+            if let Some(why) =
+                replies::set_request_too_large("set_parameters_atomically", &req.parameter)
+            {
+                warn(&why);
+                return SetParametersAtomicallyResponse {
+                    result: raw::SetParametersResult {
+                        successful: false,
+                        reason: String::new(),
+                    },
+                }
+                .refusal(&why);
+            }
             // a name given twice: the last value wins (as in rclcpp), stored once
             let mut changes: Vec<(String, ParameterValue)> = Vec::new();
             for p in req.parameter {
