@@ -1,5 +1,5 @@
 //! The data behind the figures: the paper's Figures 1–7 and two more, as plain series computed
-//! by the numerical core. No drawing here ([`crate::plot`] renders these), so the numbers in a
+//! by the numerical core. No drawing here (the `plot` module, feature `plot`, renders these), so the numbers in a
 //! picture can be written as CSV and checked.
 
 use crate::config::Config;

@@ -1,7 +1,7 @@
 //! The wheelset equations as a sum of named force laws.
 //!
 //! The first-order system `ẋ = f(x, Γ)` on the state `x = (z, ż, θ, θ̇)` is the sum of the
-//! contributions `f_law(x, Γ)` of the laws in [`WheelsetLaws`]. Each law gives its value, its
+//! contributions `f_law(x, Γ)` of the laws in [`super::WheelsetLaws`]. Each law gives its value, its
 //! Jacobian `∂f/∂x`, its derivative `∂f/∂Γ`, and its multilinear derivatives at the equilibrium
 //! `x = 0` (`Dᵏf(0)[u₁, …, u_k]`, `k ≥ 2`, the terms the Hopf normal form needs). Everything
 //! built on the model (the Hopf point, the first Lyapunov coefficient, the integrator, every

@@ -75,6 +75,17 @@ pub fn service_qos() -> QosProfile {
         .history(History::KeepLast { depth: 10 })
 }
 
+/// QoS of the services' reply writers: as [`service_qos`] but keeping the last 100 replies. With
+/// the patched RustDDS a KeepLast writer drops its oldest sample once `depth` newer ones exist,
+/// acknowledged or not (as Fast DDS does); one reply writer serves every client, so at depth 10
+/// a burst of 20 clients on a loaded machine lost replies before their clients acknowledged them
+/// (3 resends in `ros_reliability`'s 20-client test). 100 covers the bursts the tests make; the
+/// replies are bounded (`replies::MAX_SERVICE_REPLY_BYTES`), and small unless a client asks for
+/// dense orbits.
+pub fn reply_qos() -> QosProfile {
+    service_qos().history(History::KeepLast { depth: 100 })
+}
+
 /// Logs to `/rosout` and to stderr (in the format of rcutils' console output).
 #[derive(Clone)]
 pub struct Log {
@@ -244,11 +255,11 @@ async fn run(
             &topic_name("get_orbit")?,
             &ServiceTypeName::new(PACKAGE, "GetOrbit"),
             service_qos(),
-            service_qos(),
+            reply_qos(),
         )
         .map_err(|e| format!("service get_orbit: {e:?}"))?;
     let fq_name = node.fully_qualified_name();
-    let param_servers = param_services::create(&mut node, &fq_name, service_qos())?;
+    let param_servers = param_services::create(&mut node, &fq_name, service_qos(), reply_qos())?;
     let node = Arc::new(node);
     let warn = log.clone();
     param_services::spawn(

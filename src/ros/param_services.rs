@@ -63,8 +63,13 @@ pub struct ParamServers {
 }
 
 /// Creates the six servers under the node's fully qualified name `fq_name` (`/ns/node`), with
-/// rmw_fastrtps' service mapping and the node's service QoS `qos`.
-pub fn create(node: &mut Node, fq_name: &str, qos: QosProfile) -> Result<ParamServers, String> {
+/// rmw_fastrtps' service mapping, the node's request QoS `qos` and reply QoS `reply_qos`.
+pub fn create(
+    node: &mut Node,
+    fq_name: &str,
+    qos: QosProfile,
+    reply_qos: QosProfile,
+) -> Result<ParamServers, String> {
     macro_rules! server {
         ($name:literal, $ty:literal) => {{
             let name =
@@ -74,7 +79,7 @@ pub fn create(node: &mut Node, fq_name: &str, qos: QosProfile) -> Result<ParamSe
                 &name,
                 &ServiceTypeName::new("rcl_interfaces", $ty),
                 qos.clone(),
-                qos.clone(),
+                reply_qos.clone(),
             )
             .map_err(|e| format!("service {}: {e:?}", $name))?
         }};
