@@ -253,61 +253,8 @@ fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
         #[cfg(feature = "ros")]
         Command::Node { args } => crate::ros::run_node(&args),
-        Command::Hopf(c) => {
-            let cfg = load_config(c.params.as_deref(), &c.set)?;
-            let h = hopf::analyse(&cfg.wheelset).map_err(|e| e.to_string())?;
-            if c.json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&h).map_err(|e| e.to_string())?
-                );
-            } else if c.csv {
-                print!("{}", hopf_csv(&h));
-            } else {
-                print!("{}", hopf_table(&cfg, &h));
-            }
-            Ok(())
-        }
-        Command::Branch { common: c, method } => {
-            let mut cfg = load_config(c.params.as_deref(), &c.set)?;
-            if let Some(m) = method {
-                cfg.branch.branch_method = if m == "continuation" {
-                    BranchMethod::Continuation
-                } else {
-                    BranchMethod::Weber
-                };
-            }
-            let h = hopf::analyse(&cfg.wheelset).map_err(|e| e.to_string())?;
-            if cfg.branch.branch_method == BranchMethod::Continuation {
-                return run_continuation(&cfg, &h, &c);
-            }
-            let n = cfg.branch.epsilon_points;
-            let show = std::io::stderr().is_terminal();
-            let mut done = 0usize;
-            let observer = crate::control::observe(|pt: &BranchPoint| {
-                done += 1;
-                if show {
-                    progress(done, n, pt);
-                }
-            });
-            let branch = weber::sweep(&cfg.wheelset, &h, &cfg.branch, observer)
-                .map_err(|e| e.to_string())?;
-            if show {
-                eprint!("\r\x1b[2K");
-            }
-            if c.json {
-                println!("{}", branch_json(&branch));
-            } else if c.csv {
-                print!("{}", branch_csv(&branch.points));
-            } else {
-                print!("{}", branch_table(&branch));
-            }
-            // the table ends with it already; JSON (`stopped`) and CSV also get it on stderr
-            if let Some(stop) = branch.stopped.as_ref().filter(|_| c.json || c.csv) {
-                eprintln!("note: {stop}");
-            }
-            Ok(())
-        }
+        Command::Hopf(c) => run_hopf(&c),
+        Command::Branch { common, method } => run_branch(&common, method.as_deref()),
         Command::Cases {
             files,
             set,
@@ -315,84 +262,11 @@ fn run(cli: Cli) -> Result<(), String> {
             json,
         } => run_cases(&files, &set, threads, json),
         Command::Orbit {
-            common: c,
+            common,
             speed,
             samples,
-        } => {
-            if c.csv && samples == 0 {
-                return Err(
-                    "orbit --csv writes the samples over one period: give --samples N (2 to 100000), or use --json or the table for the numbers"
-                        .into(),
-                );
-            }
-            let cfg = load_config(c.params.as_deref(), &c.set)?;
-            let h = hopf::analyse(&cfg.wheelset).map_err(|e| e.to_string())?;
-            at_speed::check_request(&h, speed, samples).map_err(|e| e.to_string())?;
-            let br = continuation::continued_branch(&cfg, &h, ()).map_err(|e| e.to_string())?;
-            let orbits =
-                at_speed::orbits_at_speed(&br, speed, samples).map_err(|e| e.to_string())?;
-            if c.json {
-                let v = serde_json::json!({"hopf": &br.hopf, "orbits": &orbits});
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
-                );
-            } else if c.csv {
-                println!("orbit,t_s,z,z_dot_per_s,theta_rad,theta_dot_rad_per_s");
-                for (k, o) in orbits.iter().enumerate() {
-                    for s in &o.samples {
-                        println!(
-                            "{k},{},{:e},{:e},{:e},{:e}",
-                            s.t, s.z, s.z_dot, s.theta, s.theta_dot
-                        );
-                    }
-                }
-            } else {
-                for o in &orbits {
-                    println!(
-                        "orbit at V = {} m/s (V/V0 = {:.6}): Gamma = {:.6} 1/s, T = {:.9} s, eps = {:.6}",
-                        o.speed,
-                        1.0 / o.gamma_ratio,
-                        o.gamma,
-                        o.period,
-                        o.epsilon
-                    );
-                    println!(
-                        "  max|z| = {:.9e}  max|dz/dt| = {:.9e} 1/s  max|theta| = {:.9e} rad  max|dtheta/dt| = {:.9e} rad/s",
-                        o.lateral_amplitude, o.lateral_velocity_amplitude, o.yaw_amplitude, o.yaw_rate_amplitude
-                    );
-                    println!(
-                        "  Floquet multiplier {:.9} {:+.3e} i  -> {}   (Newton {} it., closure {:.1e})",
-                        o.floquet_multiplier.re,
-                        o.floquet_multiplier.im,
-                        if o.stable { "stable" } else { "unstable" },
-                        o.iterations,
-                        o.residual
-                    );
-                }
-            }
-            Ok(())
-        }
-        Command::Simulate(c) => {
-            let cfg = load_config(c.params.as_deref(), &c.set)?;
-            let ts = simulate::simulate(&cfg, ()).map_err(|e| e.to_string())?;
-            if c.json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&ts).map_err(|e| e.to_string())?
-                );
-            } else {
-                println!("# speed = {} m/s, Gamma = {:.6} 1/s", ts.speed, ts.gamma);
-                println!("t_s,z,z_dot_per_s,theta_rad,theta_dot_rad_per_s");
-                for s in &ts.samples {
-                    println!(
-                        "{},{:e},{:e},{:e},{:e}",
-                        s.t, s.z, s.z_dot, s.theta, s.theta_dot
-                    );
-                }
-            }
-            Ok(())
-        }
+        } => run_orbit(&common, speed, samples),
+        Command::Simulate(c) => run_simulate(&c),
         Command::Plot {
             params,
             set,
@@ -400,150 +274,255 @@ fn run(cli: Cli) -> Result<(), String> {
             format,
             force,
             data,
-        } => {
-            let cfg = load_config(params.as_deref(), &set)?;
-            let cases = if params.is_none() && set.is_empty() {
-                figures::paper_cases(&cfg)
-            } else {
-                vec![figures::Case {
-                    label: format!(
-                        "h3 = {} h1, p3 = {} p1",
-                        cfg.wheelset.h3 / cfg.wheelset.h1,
-                        cfg.wheelset.p3 / cfg.wheelset.p1
-                    ),
-                    config: cfg,
-                }]
-            };
-            let figs = figures::compute(&cases)?;
-            let fmt = if format == "svg" {
-                plot::Format::Svg
-            } else {
-                plot::Format::Png
-            };
-            for p in plot::write_all(&figs, &out, fmt, force, data)? {
-                println!("{}", p.display());
-            }
-            Ok(())
+        } => run_plot(params.as_deref(), &set, &out, &format, force, data),
+        Command::Params { common, yaml } => run_params(&common, yaml),
+    }
+}
+
+/// Pretty JSON of `v`, the error as text.
+fn pretty_json<T: serde::Serialize + ?Sized>(v: &T) -> Result<String, String> {
+    serde_json::to_string_pretty(v).map_err(|e| e.to_string())
+}
+
+/// The `hopf` command: the Hopf point as a table, CSV or JSON.
+fn run_hopf(c: &Common) -> Result<(), String> {
+    let cfg = load_config(c.params.as_deref(), &c.set)?;
+    let h = hopf::analyse(&cfg.wheelset).map_err(|e| e.to_string())?;
+    if c.json {
+        println!("{}", pretty_json(&h)?);
+    } else if c.csv {
+        print!("{}", hopf_csv(&h));
+    } else {
+        print!("{}", hopf_table(&cfg, &h));
+    }
+    Ok(())
+}
+
+/// The `branch` command: Weber's branch or the continued one (`method`, else the
+/// `branch_method` parameter).
+fn run_branch(c: &Common, method: Option<&str>) -> Result<(), String> {
+    let mut cfg = load_config(c.params.as_deref(), &c.set)?;
+    if let Some(m) = method {
+        cfg.branch.branch_method = if m == "continuation" {
+            BranchMethod::Continuation
+        } else {
+            BranchMethod::Weber
+        };
+    }
+    let h = hopf::analyse(&cfg.wheelset).map_err(|e| e.to_string())?;
+    if cfg.branch.branch_method == BranchMethod::Continuation {
+        run_continuation(&cfg, &h, c)
+    } else {
+        run_weber(&cfg, &h, c)
+    }
+}
+
+/// Weber's branch with a progress bar on a terminal's stderr, as a table, CSV or JSON.
+fn run_weber(cfg: &Config, h: &HopfPoint, c: &Common) -> Result<(), String> {
+    let n = cfg.branch.epsilon_points;
+    let show = std::io::stderr().is_terminal();
+    let mut done = 0usize;
+    let observer = crate::control::observe(|pt: &BranchPoint| {
+        done += 1;
+        if show {
+            progress(done, n, pt);
         }
-        Command::Params { common, yaml } => {
-            let cfg = load_config(common.params.as_deref(), &common.set)?;
-            if yaml {
-                print!("{}", params_file::to_ros_yaml(&cfg, "/**"));
-            } else if common.json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&cfg).map_err(|e| e.to_string())?
-                );
-            } else if common.csv {
-                println!("name,value,unit");
-                for p in PARAMS {
-                    println!(
-                        "{},{},{}",
-                        p.name,
-                        cfg.get(p.name).unwrap_or(f64::NAN),
-                        p.unit
-                    );
-                }
-            } else {
-                println!(
-                    "{:<22} {:>14}  {:<6} meaning; rule",
-                    "name", "value", "unit"
-                );
-                for p in PARAMS {
-                    println!(
-                        "{:<22} {:>14}  {:<6} {}; {}",
-                        p.name,
-                        cfg.get(p.name).map(|v| format!("{v}")).unwrap_or_default(),
-                        p.unit,
-                        p.description,
-                        p.rule.describe(p.unit)
-                    );
-                }
-                println!("whole-set rules:");
-                for r in crate::config::SET_RULES {
-                    println!("  {}: {}", r.tag(), r.summary());
-                }
-            }
-            Ok(())
+    });
+    let branch =
+        weber::sweep(&cfg.wheelset, h, &cfg.branch, observer).map_err(|e| e.to_string())?;
+    if show {
+        eprint!("\r\x1b[2K");
+    }
+    if c.json {
+        println!("{}", branch_json(&branch));
+    } else if c.csv {
+        print!("{}", branch_csv(&branch.points));
+    } else {
+        print!("{}", branch_table(&branch));
+    }
+    // the table ends with it already; JSON (`stopped`) and CSV also get it on stderr
+    if let Some(stop) = branch.stopped.as_ref().filter(|_| c.json || c.csv) {
+        eprintln!("note: {stop}");
+    }
+    Ok(())
+}
+
+/// The `orbit` command: the orbits at `speed` (m/s) solved on the continued branch, with
+/// `samples` points over one period.
+fn run_orbit(c: &Common, speed: f64, samples: usize) -> Result<(), String> {
+    if c.csv && samples == 0 {
+        return Err(
+            "orbit --csv writes the samples over one period: give --samples N (2 to 100000), or use --json or the table for the numbers"
+                .into(),
+        );
+    }
+    let cfg = load_config(c.params.as_deref(), &c.set)?;
+    let h = hopf::analyse(&cfg.wheelset).map_err(|e| e.to_string())?;
+    at_speed::check_request(&h, speed, samples).map_err(|e| e.to_string())?;
+    let br = continuation::continued_branch(&cfg, &h, ()).map_err(|e| e.to_string())?;
+    let orbits = at_speed::orbits_at_speed(&br, speed, samples).map_err(|e| e.to_string())?;
+    if c.json {
+        let v = serde_json::json!({"hopf": &br.hopf, "orbits": &orbits});
+        println!("{}", pretty_json(&v)?);
+    } else if c.csv {
+        print_orbit_samples(&orbits);
+    } else {
+        print_orbit_table(&orbits);
+    }
+    Ok(())
+}
+
+/// CSV of the samples of every orbit, numbered from 0.
+fn print_orbit_samples(orbits: &[crate::orbit::Orbit]) {
+    println!("orbit,t_s,z,z_dot_per_s,theta_rad,theta_dot_rad_per_s");
+    for (k, o) in orbits.iter().enumerate() {
+        for s in &o.samples {
+            println!(
+                "{k},{},{:e},{:e},{:e},{:e}",
+                s.t, s.z, s.z_dot, s.theta, s.theta_dot
+            );
         }
     }
 }
 
+/// Three lines per orbit: speed and period, amplitudes, Floquet multiplier.
+fn print_orbit_table(orbits: &[crate::orbit::Orbit]) {
+    for o in orbits {
+        println!(
+            "orbit at V = {} m/s (V/V0 = {:.6}): Gamma = {:.6} 1/s, T = {:.9} s, eps = {:.6}",
+            o.speed,
+            1.0 / o.gamma_ratio,
+            o.gamma,
+            o.period,
+            o.epsilon
+        );
+        println!(
+            "  max|z| = {:.9e}  max|dz/dt| = {:.9e} 1/s  max|theta| = {:.9e} rad  max|dtheta/dt| = {:.9e} rad/s",
+            o.lateral_amplitude, o.lateral_velocity_amplitude, o.yaw_amplitude, o.yaw_rate_amplitude
+        );
+        println!(
+            "  Floquet multiplier {:.9} {:+.3e} i  -> {}   (Newton {} it., closure {:.1e})",
+            o.floquet_multiplier.re,
+            o.floquet_multiplier.im,
+            if o.stable { "stable" } else { "unstable" },
+            o.iterations,
+            o.residual
+        );
+    }
+}
+
+/// The `simulate` command: the time series as CSV (with a `#` header line) or JSON.
+fn run_simulate(c: &Common) -> Result<(), String> {
+    let cfg = load_config(c.params.as_deref(), &c.set)?;
+    let ts = simulate::simulate(&cfg, ()).map_err(|e| e.to_string())?;
+    if c.json {
+        println!("{}", pretty_json(&ts)?);
+    } else {
+        println!("# speed = {} m/s, Gamma = {:.6} 1/s", ts.speed, ts.gamma);
+        println!("t_s,z,z_dot_per_s,theta_rad,theta_dot_rad_per_s");
+        for s in &ts.samples {
+            println!(
+                "{},{:e},{:e},{:e},{:e}",
+                s.t, s.z, s.z_dot, s.theta, s.theta_dot
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The `plot` command: the paper's six cases (or the one given set) drawn into `out`, the
+/// written paths on stdout.
+fn run_plot(
+    params: Option<&std::path::Path>,
+    set: &[String],
+    out: &std::path::Path,
+    format: &str,
+    force: bool,
+    data: bool,
+) -> Result<(), String> {
+    let cfg = load_config(params, set)?;
+    let cases = if params.is_none() && set.is_empty() {
+        figures::paper_cases(&cfg)
+    } else {
+        vec![figures::Case {
+            label: format!(
+                "h3 = {} h1, p3 = {} p1",
+                cfg.wheelset.h3 / cfg.wheelset.h1,
+                cfg.wheelset.p3 / cfg.wheelset.p1
+            ),
+            config: cfg,
+        }]
+    };
+    let figs = figures::compute(&cases).map_err(|e| e.to_string())?;
+    let fmt = if format == "svg" {
+        plot::Format::Svg
+    } else {
+        plot::Format::Png
+    };
+    for p in plot::write_all(&figs, out, fmt, force, data)? {
+        println!("{}", p.display());
+    }
+    Ok(())
+}
+
+/// The `params` command: the parameters as a table, CSV, JSON or a ROS 2 parameter file.
+fn run_params(common: &Common, yaml: bool) -> Result<(), String> {
+    let cfg = load_config(common.params.as_deref(), &common.set)?;
+    if yaml {
+        print!("{}", params_file::to_ros_yaml(&cfg, "/**"));
+    } else if common.json {
+        println!("{}", pretty_json(&cfg)?);
+    } else if common.csv {
+        println!("name,value,unit");
+        for p in PARAMS {
+            println!(
+                "{},{},{}",
+                p.name,
+                cfg.get(p.name).unwrap_or(f64::NAN),
+                p.unit
+            );
+        }
+    } else {
+        print_params_table(&cfg);
+    }
+    Ok(())
+}
+
+/// Name, value, unit, meaning and rule of every parameter, then the whole-set rules.
+fn print_params_table(cfg: &Config) {
+    println!(
+        "{:<22} {:>14}  {:<6} meaning; rule",
+        "name", "value", "unit"
+    );
+    for p in PARAMS {
+        println!(
+            "{:<22} {:>14}  {:<6} {}; {}",
+            p.name,
+            cfg.get(p.name).map(|v| format!("{v}")).unwrap_or_default(),
+            p.unit,
+            p.description,
+            p.rule.describe(p.unit)
+        );
+    }
+    println!("whole-set rules:");
+    for r in crate::config::SET_RULES {
+        println!("  {}: {}", r.tag(), r.summary());
+    }
+}
+
+/// A solved case: its continued branch and the solver time (s), or the error as text.
+type CaseResult = Result<(continuation::ContinuationBranch, f64), String>;
+
 /// The `cases` command: every case's Hopf point and continued branch, in parallel.
 fn run_cases(files: &[PathBuf], sets: &[String], threads: usize, json: bool) -> Result<(), String> {
-    let cases: Vec<figures::Case> = if files.is_empty() {
-        figures::paper_cases(&load_config(None, sets)?)
-    } else {
-        files
-            .iter()
-            .map(|f| {
-                Ok(figures::Case {
-                    label: f.display().to_string(),
-                    config: load_config(Some(f), sets)?,
-                })
-            })
-            .collect::<Result<_, String>>()?
-    };
+    let cases = load_cases(files, sets)?;
     let start = std::time::Instant::now();
-    let results = crate::parallel::map(&cases, threads, |case| {
-        let t = std::time::Instant::now();
-        let h = hopf::analyse(&case.config.wheelset).map_err(|e| e.to_string())?;
-        let b = continuation::continued_branch(&case.config, &h, ()).map_err(|e| e.to_string())?;
-        Ok::<_, String>((b, t.elapsed().as_secs_f64()))
-    });
+    let results = crate::parallel::map(&cases, threads, solve_case);
     let wall = start.elapsed().as_secs_f64();
     if json {
-        let v: Vec<serde_json::Value> = cases
-            .iter()
-            .zip(&results)
-            .map(|(c, r)| match r {
-                Ok((b, secs)) => serde_json::json!({
-                    "label": c.label, "hopf": b.hopf, "branch": b, "solver_time_s": secs
-                }),
-                Err(e) => serde_json::json!({"label": c.label, "error": e}),
-            })
-            .collect();
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
-        );
+        print_cases_json(&cases, &results)?;
     } else {
-        println!(
-            "{:<28} {:>10} {:>8} {:>6} {:>7} {:>10} {:>7} {:>8} {:>9}",
-            "case",
-            "V0 (m/s)",
-            "T0 (s)",
-            "points",
-            "V/V0",
-            "max|z|",
-            "stable",
-            "special",
-            "time (ms)"
-        );
-        for (c, r) in cases.iter().zip(&results) {
-            match r {
-                Ok((b, secs)) => {
-                    let last = b.points.last();
-                    println!(
-                        "{:<28} {:>10.6} {:>8.4} {:>6} {:>7.4} {:>10.6} {:>7} {:>8} {:>9.1}",
-                        c.label,
-                        b.hopf.critical_speed,
-                        b.hopf.period0,
-                        b.points.len(),
-                        last.map_or(f64::NAN, |p| p.speed / b.hopf.critical_speed),
-                        last.map_or(f64::NAN, |p| p.lateral_amplitude),
-                        if b.points.iter().all(|p| p.stable) {
-                            "all"
-                        } else {
-                            "not all"
-                        },
-                        b.special_points.len(),
-                        secs * 1e3
-                    );
-                }
-                Err(e) => println!("{:<28} error: {e}", c.label),
-            }
-        }
+        print_cases_table(&cases, &results);
         let cpu: f64 = results.iter().flatten().map(|(_, s)| s).sum();
         println!(
             "{} cases in {:.1} ms on {} thread(s) ({:.1} ms of solver time in all)",
@@ -564,6 +543,80 @@ fn run_cases(files: &[PathBuf], sets: &[String], threads: usize, json: bool) -> 
     }
 }
 
+/// The cases: one per parameter file (labelled by its path), else the paper's six; `sets`
+/// apply to each.
+fn load_cases(files: &[PathBuf], sets: &[String]) -> Result<Vec<figures::Case>, String> {
+    if files.is_empty() {
+        return Ok(figures::paper_cases(&load_config(None, sets)?));
+    }
+    files
+        .iter()
+        .map(|f| {
+            Ok(figures::Case {
+                label: f.display().to_string(),
+                config: load_config(Some(f), sets)?,
+            })
+        })
+        .collect()
+}
+
+/// The Hopf point and continued branch of one case, timed.
+fn solve_case(case: &figures::Case) -> CaseResult {
+    let t = std::time::Instant::now();
+    let h = hopf::analyse(&case.config.wheelset).map_err(|e| e.to_string())?;
+    let b = continuation::continued_branch(&case.config, &h, ()).map_err(|e| e.to_string())?;
+    Ok((b, t.elapsed().as_secs_f64()))
+}
+
+/// Per case its label with the Hopf point, branch and solver time, or the error.
+fn print_cases_json(cases: &[figures::Case], results: &[CaseResult]) -> Result<(), String> {
+    let v: Vec<serde_json::Value> = cases
+        .iter()
+        .zip(results)
+        .map(|(c, r)| match r {
+            Ok((b, secs)) => serde_json::json!({
+                "label": c.label, "hopf": b.hopf, "branch": b, "solver_time_s": secs
+            }),
+            Err(e) => serde_json::json!({"label": c.label, "error": e}),
+        })
+        .collect();
+    println!("{}", pretty_json(&v)?);
+    Ok(())
+}
+
+/// One summary row per case (or its error) under a header.
+fn print_cases_table(cases: &[figures::Case], results: &[CaseResult]) {
+    println!(
+        "{:<28} {:>10} {:>8} {:>6} {:>7} {:>10} {:>7} {:>8} {:>9}",
+        "case", "V0 (m/s)", "T0 (s)", "points", "V/V0", "max|z|", "stable", "special", "time (ms)"
+    );
+    for (c, r) in cases.iter().zip(results) {
+        match r {
+            Ok((b, secs)) => {
+                let last = b.points.last();
+                println!(
+                    "{:<28} {:>10.6} {:>8.4} {:>6} {:>7.4} {:>10.6} {:>7} {:>8} {:>9.1}",
+                    c.label,
+                    b.hopf.critical_speed,
+                    b.hopf.period0,
+                    b.points.len(),
+                    last.map_or(f64::NAN, |p| p.speed / b.hopf.critical_speed),
+                    last.map_or(f64::NAN, |p| p.lateral_amplitude),
+                    if b.points.iter().all(|p| p.stable) {
+                        "all"
+                    } else {
+                        "not all"
+                    },
+                    b.special_points.len(),
+                    secs * 1e3
+                );
+            }
+            Err(e) => println!("{:<28} error: {e}", c.label),
+        }
+    }
+}
+
+/// The continued branch with its progress on a terminal's stderr, as a table, CSV or JSON.
 fn run_continuation(cfg: &Config, h: &HopfPoint, c: &Common) -> Result<(), String> {
     let show = std::io::stderr().is_terminal();
     let vmax = cfg.branch.max_speed_ratio * h.critical_speed;
@@ -581,76 +634,75 @@ fn run_continuation(cfg: &Config, h: &HopfPoint, c: &Common) -> Result<(), Strin
         eprint!("\r\x1b[2K");
     }
     if c.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&br).map_err(|e| e.to_string())?
-        );
+        println!("{}", pretty_json(&br)?);
     } else if c.csv {
-        println!("epsilon,mu,gamma,gamma_ratio,speed,period,lateral_amplitude,lateral_velocity_amplitude,yaw_amplitude,yaw_rate_amplitude,iterations,converged,residual,floquet_multiplier_re,floquet_multiplier_im,stable");
-        for p in &br.points {
-            println!(
-                "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{:e},{:e},{:e},{}",
-                p.epsilon,
-                p.mu,
-                p.gamma,
-                p.gamma_ratio,
-                p.speed,
-                p.period,
-                p.lateral_amplitude,
-                p.lateral_velocity_amplitude,
-                p.yaw_amplitude,
-                p.yaw_rate_amplitude,
-                p.iterations,
-                p.converged,
-                p.residual,
-                p.floquet_multiplier.re,
-                p.floquet_multiplier.im,
-                p.stable
-            );
-        }
+        print_continuation_csv(&br);
     } else {
-        println!(
-            "Continued branch: V0 = {:.4} m/s, {} points, {} steps tried, {} Newton iterations, end: {}",
-            h.critical_speed,
-            br.points.len(),
-            br.steps_tried,
-            br.newton_iterations,
-            br.end
-        );
-        println!(
-            "{:>9} {:>9} {:>9} {:>11} {:>11} {:>11} {:>11} {:>14} {:>7}",
-            "V m/s",
-            "V/V0",
-            "T s",
-            "max|z|",
-            "max|dz|",
-            "max|th|",
-            "max|dth|",
-            "multiplier",
-            "stable"
-        );
-        for p in &br.points {
-            println!(
-                "{:>9.5} {:>9.5} {:>9.5} {:>11.5e} {:>11.5e} {:>11.5e} {:>11.5e} {:>14.9} {:>7}",
-                p.speed,
-                1.0 / p.gamma_ratio,
-                p.period,
-                p.lateral_amplitude,
-                p.lateral_velocity_amplitude,
-                p.yaw_amplitude,
-                p.yaw_rate_amplitude,
-                p.floquet_multiplier.re,
-                p.stable
-            );
-        }
-        for sp in &br.special_points {
-            println!(
-                "special point: {:?} near V = {:.5} m/s, max|z| = {:.5} (stable after: {})",
-                sp.kind, sp.speed, sp.lateral_amplitude, sp.stable_after
-            );
-        }
+        print_continuation_table(h, &br);
     }
     Ok(())
+}
+
+/// CSV of the continued branch's points with the JSON keys as the header.
+fn print_continuation_csv(br: &continuation::ContinuationBranch) {
+    println!("epsilon,mu,gamma,gamma_ratio,speed,period,lateral_amplitude,lateral_velocity_amplitude,yaw_amplitude,yaw_rate_amplitude,iterations,converged,residual,floquet_multiplier_re,floquet_multiplier_im,stable");
+    for p in &br.points {
+        println!(
+            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{:e},{:e},{:e},{}",
+            p.epsilon,
+            p.mu,
+            p.gamma,
+            p.gamma_ratio,
+            p.speed,
+            p.period,
+            p.lateral_amplitude,
+            p.lateral_velocity_amplitude,
+            p.yaw_amplitude,
+            p.yaw_rate_amplitude,
+            p.iterations,
+            p.converged,
+            p.residual,
+            p.floquet_multiplier.re,
+            p.floquet_multiplier.im,
+            p.stable
+        );
+    }
+}
+
+/// A summary line, one row per point, then the special points.
+fn print_continuation_table(h: &HopfPoint, br: &continuation::ContinuationBranch) {
+    println!(
+        "Continued branch: V0 = {:.4} m/s, {} points, {} steps tried, {} Newton iterations, end: {}",
+        h.critical_speed,
+        br.points.len(),
+        br.steps_tried,
+        br.newton_iterations,
+        br.end
+    );
+    println!(
+        "{:>9} {:>9} {:>9} {:>11} {:>11} {:>11} {:>11} {:>14} {:>7}",
+        "V m/s", "V/V0", "T s", "max|z|", "max|dz|", "max|th|", "max|dth|", "multiplier", "stable"
+    );
+    for p in &br.points {
+        println!(
+            "{:>9.5} {:>9.5} {:>9.5} {:>11.5e} {:>11.5e} {:>11.5e} {:>11.5e} {:>14.9} {:>7}",
+            p.speed,
+            1.0 / p.gamma_ratio,
+            p.period,
+            p.lateral_amplitude,
+            p.lateral_velocity_amplitude,
+            p.yaw_amplitude,
+            p.yaw_rate_amplitude,
+            p.floquet_multiplier.re,
+            p.stable
+        );
+    }
+    for sp in &br.special_points {
+        println!(
+            "special point: {:?} near V = {:.5} m/s, max|z| = {:.5} (stable after: {})",
+            sp.kind, sp.speed, sp.lateral_amplitude, sp.stable_after
+        );
+    }
 }
 
 fn progress(done: usize, n: usize, pt: &BranchPoint) {

@@ -3,13 +3,14 @@
 //! picture can be written as CSV and checked.
 
 use crate::config::Config;
-use crate::continuation::continued_branch;
-use crate::hopf::analyse;
+use crate::continuation::{continued_branch, ContinuationBranch, ContinuationError};
+use crate::hopf::{analyse, HopfError, HopfPoint};
 use crate::model::{State, WheelsetParams};
-use crate::ode::Stats;
+use crate::ode::{OdeError, Stats};
 use crate::orbit::orbit_samples;
-use crate::simulate::simulate_from;
-use crate::weber;
+use crate::simulate::{simulate_from, SimulateError};
+use crate::weber::{self, WeberError};
+use std::fmt;
 
 /// Metres per foot, for Figure 7 in ft/s as the paper draws it.
 pub const FOOT: f64 = 0.3048;
@@ -99,209 +100,368 @@ fn line(label: &str, points: Vec<(f64, f64)>) -> Series {
     }
 }
 
+/// Why the figures could not be computed: the case (its legend label) and the core's error.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FigureError {
+    /// The case's Hopf point could not be computed.
+    Hopf {
+        /// Label of the case.
+        case: String,
+        /// The cause.
+        source: HopfError,
+    },
+    /// Weber's branch of the case could not be computed.
+    Weber {
+        /// Label of the case.
+        case: String,
+        /// The cause.
+        source: WeberError,
+    },
+    /// The continued branch of the case could not be computed.
+    Continuation {
+        /// Label of the case.
+        case: String,
+        /// The cause.
+        source: ContinuationError,
+    },
+    /// An orbit of a phase portrait could not be sampled.
+    PhasePortrait {
+        /// Label of the case.
+        case: String,
+        /// Amplitude parameter ε of the orbit (nondimensional).
+        epsilon: f64,
+        /// The cause.
+        source: OdeError,
+    },
+    /// The time series could not be simulated.
+    Simulation {
+        /// Label of the case.
+        case: String,
+        /// Forward speed of the simulation (m/s).
+        speed: f64,
+        /// The cause.
+        source: SimulateError,
+    },
+}
+
+impl fmt::Display for FigureError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FigureError::Hopf { case, source } => write!(f, "{case}: {source}"),
+            FigureError::Weber { case, source } => write!(f, "{case}: Weber's branch: {source}"),
+            FigureError::Continuation { case, source } => {
+                write!(f, "{case}: continued branch: {source}")
+            }
+            FigureError::PhasePortrait {
+                case,
+                epsilon,
+                source,
+            } => write!(
+                f,
+                "{case}: phase portrait, orbit at ε = {epsilon}: {source}"
+            ),
+            FigureError::Simulation {
+                case,
+                speed,
+                source,
+            } => write!(f, "{case}: time series at V = {speed} m/s: {source}"),
+        }
+    }
+}
+
+impl std::error::Error for FigureError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            FigureError::Hopf { source, .. } => Some(source),
+            FigureError::Weber { source, .. } => Some(source),
+            FigureError::Continuation { source, .. } => Some(source),
+            FigureError::PhasePortrait { source, .. } => Some(source),
+            FigureError::Simulation { source, .. } => Some(source),
+        }
+    }
+}
+
+/// One case with its Hopf point, Weber's branch and the (densely) continued branch.
+struct Computed<'a> {
+    case: &'a Case,
+    hopf: HopfPoint,
+    weber: weber::Branch,
+    continued: ContinuationBranch,
+}
+
 /// Computes every figure for `cases`. Phase portraits (Figures 3–6) use the cases with p3 = 0
 /// and h3 = h1 or h3 = 5 h1 when present, else the first case; the time series use the first.
-pub fn compute(cases: &[Case]) -> Result<Vec<Figure>, String> {
-    let mut f1 = Vec::new();
-    let mut f2 = Vec::new();
-    let mut f7ft = Vec::new();
-    let mut f7m = Vec::new();
-    let mut floq = Vec::new();
-    let mut branches = Vec::new();
-    // the cases are independent: computed on the free cores, then drawn in order
-    let computed = crate::parallel::map(cases, 0, |case| {
-        let c = &case.config;
-        let h = analyse(&c.wheelset).map_err(|e| format!("{}: {e}", case.label))?;
-        let w = weber::sweep(&c.wheelset, &h, &c.branch, ()).map_err(|e| e.to_string())?;
-        // drawn curves want points closer than accuracy needs: at most a quarter of the
-        // default step (about 75 instead of 30 orbits per branch)
-        let mut dense = *c;
-        dense.branch.continuation_step = c.branch.continuation_step.min(0.005);
-        let cb = continued_branch(&dense, &h, ()).map_err(|e| e.to_string())?;
-        Ok::<_, String>((h, w, cb))
-    });
-    for (case, r) in cases.iter().zip(computed) {
-        let c = &case.config;
-        let (h, w, cb) = r?;
-        f1.push(line(
-            &case.label,
-            w.points
-                .iter()
-                .map(|p| (p.epsilon, p.gamma_ratio))
-                .collect(),
-        ));
-        f2.push(line(
-            &case.label,
-            w.points.iter().map(|p| (p.epsilon, p.period)).collect(),
-        ));
-        if c.wheelset.p3 == 0.0 || cases.len() == 1 {
-            f7ft.push(line(
-                &case.label,
-                cb.points
-                    .iter()
-                    .map(|p| (p.speed / FOOT, p.lateral_amplitude))
-                    .collect(),
-            ));
-            f7m.push(line(
-                &case.label,
-                cb.points
-                    .iter()
-                    .map(|p| (p.speed, p.lateral_amplitude))
-                    .collect(),
-            ));
-        }
-        floq.push(Series {
-            label: case.label.clone(),
-            points: cb
-                .points
-                .iter()
-                .map(|p| (p.speed, p.floquet_multiplier.norm()))
-                .collect(),
-            flags: cb.points.iter().map(|p| p.stable).collect(),
-            style: Style::Points,
-        });
-        branches.push((case, h, w));
-    }
-    let mut figs = vec![
+pub fn compute(cases: &[Case]) -> Result<Vec<Figure>, FigureError> {
+    let computed = compute_cases(cases)?;
+    let mut figs = weber_figures(&computed);
+    figs.extend(phase_portraits(&computed)?);
+    figs.extend(continued_figures(&computed));
+    figs.push(time_series(&computed)?);
+    Ok(figs)
+}
+
+/// The Hopf point and both branches of every case; the cases are independent, so they are
+/// computed on the free cores, and the first failing case (in order) is reported.
+fn compute_cases(cases: &[Case]) -> Result<Vec<Computed<'_>>, FigureError> {
+    let solved = crate::parallel::map(cases, 0, compute_case);
+    cases
+        .iter()
+        .zip(solved)
+        .map(|(case, r)| {
+            r.map(|(hopf, weber, continued)| Computed {
+                case,
+                hopf,
+                weber,
+                continued,
+            })
+        })
+        .collect()
+}
+
+/// The Hopf point, Weber's branch and the densely continued branch of one case.
+fn compute_case(
+    case: &Case,
+) -> Result<(HopfPoint, weber::Branch, ContinuationBranch), FigureError> {
+    let c = &case.config;
+    let label = || case.label.clone();
+    let hopf = analyse(&c.wheelset).map_err(|source| FigureError::Hopf {
+        case: label(),
+        source,
+    })?;
+    let weber =
+        weber::sweep(&c.wheelset, &hopf, &c.branch, ()).map_err(|source| FigureError::Weber {
+            case: label(),
+            source,
+        })?;
+    // drawn curves want points closer than accuracy needs: at most a quarter of the
+    // default step (about 75 instead of 30 orbits per branch)
+    let mut dense = *c;
+    dense.branch.continuation_step = c.branch.continuation_step.min(0.005);
+    let continued =
+        continued_branch(&dense, &hopf, ()).map_err(|source| FigureError::Continuation {
+            case: label(),
+            source,
+        })?;
+    Ok((hopf, weber, continued))
+}
+
+/// Figures 1 and 2: Γ/Γ0 and the period against ε on Weber's branch.
+fn weber_figures(computed: &[Computed]) -> Vec<Figure> {
+    let curve = |c: &Computed, y: fn(&weber::BranchPoint) -> f64| {
+        line(
+            &c.case.label,
+            c.weber.points.iter().map(|p| (p.epsilon, y(p))).collect(),
+        )
+    };
+    vec![
         Figure {
             name: "fig1_gamma_ratio_vs_epsilon".into(),
             title: "Figure 1: reciprocal speed Γ/Γ0 = V0/V against ε (Weber)".into(),
             x_label: "ε (nondimensional)".into(),
             y_label: "Γ/Γ0 = V0/V (nondimensional)".into(),
-            series: f1,
+            series: computed
+                .iter()
+                .map(|c| curve(c, |p| p.gamma_ratio))
+                .collect(),
         },
         Figure {
             name: "fig2_period_vs_epsilon".into(),
             title: "Figure 2: period T against ε (Weber)".into(),
             x_label: "ε (nondimensional)".into(),
             y_label: "period T (s)".into(),
-            series: f2,
+            series: computed.iter().map(|c| curve(c, |p| p.period)).collect(),
         },
-    ];
-    // phase portraits
-    let pick = |h3r: f64| {
-        branches
-            .iter()
-            .find(|(c, _, _)| {
-                let w = &c.config.wheelset;
-                w.p3 == 0.0 && ((w.h3 / w.h1) - h3r).abs() < 1e-12
-            })
-            .or(branches.first())
-    };
-    for (k, (h3r, comp)) in [(1.0, 0), (5.0, 0), (1.0, 2), (5.0, 2)].iter().enumerate() {
-        let Some((case, _h, w)) = pick(*h3r) else {
+    ]
+}
+
+/// The case with p3 = 0 and h3 = `h3_ratio` h1, else the first case.
+fn pick<'c, 'a>(computed: &'c [Computed<'a>], h3_ratio: f64) -> Option<&'c Computed<'a>> {
+    computed
+        .iter()
+        .find(|c| {
+            let w = &c.case.config.wheelset;
+            w.p3 == 0.0 && ((w.h3 / w.h1) - h3_ratio).abs() < 1e-12
+        })
+        .or(computed.first())
+}
+
+/// Figures 3–6: lateral and yaw phase portraits of every fifth orbit of Weber's branch, for
+/// h3 = h1 and h3 = 5 h1.
+fn phase_portraits(computed: &[Computed]) -> Result<Vec<Figure>, FigureError> {
+    let mut figs = Vec::new();
+    for (k, (h3r, yaw)) in [(1.0, false), (5.0, false), (1.0, true), (5.0, true)]
+        .into_iter()
+        .enumerate()
+    {
+        let Some(c) = pick(computed, h3r) else {
             continue;
         };
-        let mut series = Vec::new();
-        for pt in w.points.iter().step_by(5) {
-            let s = State::from_row_slice(&pt.initial_state);
-            let smp = orbit_samples(
-                &case.config.wheelset,
-                pt.gamma,
-                &s,
-                pt.period,
-                400,
-                case.config.branch.steps_per_period,
-                &mut Stats::default(),
-            )
-            .map_err(|e| e.to_string())?;
-            let mut pts: Vec<(f64, f64)> = smp
-                .iter()
-                .map(|q| {
-                    if *comp == 0 {
-                        (q.z, q.z_dot)
-                    } else {
-                        (q.theta, q.theta_dot)
-                    }
-                })
-                .collect();
-            pts.push(pts[0]);
-            series.push(line(&format!("ε = {:.2}", pt.epsilon), pts));
-        }
-        let (what, xl, yl) = if *comp == 0 {
+        let series = c
+            .weber
+            .points
+            .iter()
+            .step_by(5)
+            .map(|pt| phase_curve(c.case, pt, yaw))
+            .collect::<Result<_, _>>()?;
+        let (what, xl, yl) = if yaw {
+            ("yaw motion (θ, dθ/dt)", "θ (rad)", "dθ/dt (rad/s)")
+        } else {
             (
                 "lateral motion (z, ż)",
                 "z = y/b (nondimensional)",
                 "ż (1/s)",
             )
-        } else {
-            ("yaw motion (θ, dθ/dt)", "θ (rad)", "dθ/dt (rad/s)")
         };
+        let label = &c.case.label;
         figs.push(Figure {
             name: format!(
                 "fig{}_phase_{}_{}",
                 3 + k,
-                if *comp == 0 { "lateral" } else { "yaw" },
-                case.label.replace([' ', ','], "").replace('=', "")
+                if yaw { "yaw" } else { "lateral" },
+                label.replace([' ', ','], "").replace('=', "")
             ),
-            title: format!("Figure {}: {what}, {}", 3 + k, case.label),
+            title: format!("Figure {}: {what}, {label}", 3 + k),
             x_label: xl.into(),
             y_label: yl.into(),
             series,
         });
     }
-    figs.push(Figure {
-        name: "fig7_lateral_amplitude_vs_speed_ftps".into(),
-        title: "Figure 7: lateral amplitude against forward speed (continued branch)".into(),
-        x_label: "forward speed V (ft/s)".into(),
-        y_label: "max|z| = max|y|/b (nondimensional)".into(),
-        series: f7ft,
-    });
-    figs.push(Figure {
-        name: "fig7_lateral_amplitude_vs_speed_mps".into(),
-        title: "Figure 7 (SI): lateral amplitude against forward speed".into(),
-        x_label: "forward speed V (m/s)".into(),
-        y_label: "max|z| = max|y|/b (nondimensional)".into(),
-        series: f7m,
-    });
-    figs.push(Figure {
-        name: "floquet_multiplier_vs_speed".into(),
-        title: "Non-trivial Floquet multiplier |μ| (filled: stable orbit, hollow: unstable)".into(),
-        x_label: "forward speed V (m/s)".into(),
-        y_label: "|μ| (nondimensional)".into(),
-        series: floq,
-    });
-    // time series just below and just above V0, drawn as per-period envelopes: the growth
-    // and decay rates α'μ are ≈ 3e-5 1/s here, so the change shows over hours, not seconds
-    let (case, h, _) = pick(1.0).unwrap_or(&branches[0]);
+    Ok(figs)
+}
+
+/// One closed orbit of a phase portrait: `(z, ż)`, or `(θ, dθ/dt)` when `yaw`.
+fn phase_curve(case: &Case, pt: &weber::BranchPoint, yaw: bool) -> Result<Series, FigureError> {
+    let s = State::from_row_slice(&pt.initial_state);
+    let smp = orbit_samples(
+        &case.config.wheelset,
+        pt.gamma,
+        &s,
+        pt.period,
+        400,
+        case.config.branch.steps_per_period,
+        &mut Stats::default(),
+    )
+    .map_err(|source| FigureError::PhasePortrait {
+        case: case.label.clone(),
+        epsilon: pt.epsilon,
+        source,
+    })?;
+    let mut pts: Vec<(f64, f64)> = smp
+        .iter()
+        .map(|q| {
+            if yaw {
+                (q.theta, q.theta_dot)
+            } else {
+                (q.z, q.z_dot)
+            }
+        })
+        .collect();
+    pts.push(pts[0]);
+    Ok(line(&format!("ε = {:.2}", pt.epsilon), pts))
+}
+
+/// Figure 7 (ft/s and m/s) for the cases with p3 = 0 (or the only case), and the Floquet
+/// multiplier against speed for every case, from the continued branch.
+fn continued_figures(computed: &[Computed]) -> Vec<Figure> {
+    let drawn_in_7 = |c: &&Computed| c.case.config.wheelset.p3 == 0.0 || computed.len() == 1;
+    let amplitude = |c: &Computed, unit: f64| {
+        line(
+            &c.case.label,
+            c.continued
+                .points
+                .iter()
+                .map(|p| (p.speed / unit, p.lateral_amplitude))
+                .collect(),
+        )
+    };
+    let floquet = |c: &Computed| Series {
+        label: c.case.label.clone(),
+        points: c
+            .continued
+            .points
+            .iter()
+            .map(|p| (p.speed, p.floquet_multiplier.norm()))
+            .collect(),
+        flags: c.continued.points.iter().map(|p| p.stable).collect(),
+        style: Style::Points,
+    };
+    let in_7 = || computed.iter().filter(drawn_in_7);
+    vec![
+        Figure {
+            name: "fig7_lateral_amplitude_vs_speed_ftps".into(),
+            title: "Figure 7: lateral amplitude against forward speed (continued branch)".into(),
+            x_label: "forward speed V (ft/s)".into(),
+            y_label: "max|z| = max|y|/b (nondimensional)".into(),
+            series: in_7().map(|c| amplitude(c, FOOT)).collect(),
+        },
+        Figure {
+            name: "fig7_lateral_amplitude_vs_speed_mps".into(),
+            title: "Figure 7 (SI): lateral amplitude against forward speed".into(),
+            x_label: "forward speed V (m/s)".into(),
+            y_label: "max|z| = max|y|/b (nondimensional)".into(),
+            series: in_7().map(|c| amplitude(c, 1.0)).collect(),
+        },
+        Figure {
+            name: "floquet_multiplier_vs_speed".into(),
+            title: "Non-trivial Floquet multiplier |μ| (filled: stable orbit, hollow: unstable)"
+                .into(),
+            x_label: "forward speed V (m/s)".into(),
+            y_label: "|μ| (nondimensional)".into(),
+            series: computed.iter().map(floquet).collect(),
+        },
+    ]
+}
+
+/// Time series just below and just above V0 (case h3 = h1, p3 = 0, else the first), drawn as
+/// per-period envelopes: the growth and decay rates α'μ are ≈ 3e-5 1/s here, so the change
+/// shows over hours, not seconds.
+fn time_series(computed: &[Computed]) -> Result<Figure, FigureError> {
+    let c = pick(computed, 1.0).unwrap_or(&computed[0]);
     let mut ts = Vec::new();
     for (ratio, tag) in [(0.9, "0.9 V0"), (1.1, "1.1 V0")] {
-        let v = ratio * h.critical_speed;
-        let x0 = State::new(
-            case.config.branch.simulation_initial_z.max(0.05),
-            0.0,
-            0.0,
-            0.0,
-        );
-        let sim = simulate_from(&case.config, &x0, v, 20_000.0, 100_001, ())
-            .map_err(|e| e.to_string())?;
-        let window = h.period0;
-        let mut env_z = Vec::new();
-        let mut env_t = Vec::new();
-        let (mut start, mut mz, mut mt) = (0.0, 0.0f64, 0.0f64);
-        for smp in &sim.samples {
-            if smp.t - start >= window {
-                env_z.push((start + 0.5 * window, mz));
-                env_t.push((start + 0.5 * window, mt));
-                start = smp.t;
-                mz = 0.0;
-                mt = 0.0;
-            }
-            mz = mz.max(smp.z.abs());
-            mt = mt.max(smp.theta.abs());
-        }
+        let v = ratio * c.hopf.critical_speed;
+        let [env_z, env_t] = envelopes(c, v)?;
         ts.push(line(&format!("max|z| at {tag} = {v:.3} m/s"), env_z));
         ts.push(line(&format!("max|θ| (rad) at {tag}"), env_t));
     }
-    figs.push(Figure {
+    Ok(Figure {
         name: "time_series_below_and_above_v0".into(),
         title: format!(
             "Simulated hunting from z(0) = 0.05, {}: envelopes per period",
-            case.label
+            c.case.label
         ),
         x_label: "time t (s)".into(),
         y_label: "max|z| per period (nondimensional), max|θ| (rad)".into(),
         series: ts,
-    });
-    Ok(figs)
+    })
+}
+
+/// `[max|z|, max|θ|]` per period T0 of a 20 000 s simulation at `speed` (m/s), each point at
+/// the middle of its window (s).
+fn envelopes(c: &Computed, speed: f64) -> Result<[Vec<(f64, f64)>; 2], FigureError> {
+    let config = &c.case.config;
+    let x0 = State::new(config.branch.simulation_initial_z.max(0.05), 0.0, 0.0, 0.0);
+    let sim = simulate_from(config, &x0, speed, 20_000.0, 100_001, ()).map_err(|source| {
+        FigureError::Simulation {
+            case: c.case.label.clone(),
+            speed,
+            source,
+        }
+    })?;
+    let window = c.hopf.period0;
+    let mut env_z = Vec::new();
+    let mut env_t = Vec::new();
+    let (mut start, mut mz, mut mt) = (0.0, 0.0f64, 0.0f64);
+    for smp in &sim.samples {
+        if smp.t - start >= window {
+            env_z.push((start + 0.5 * window, mz));
+            env_t.push((start + 0.5 * window, mt));
+            start = smp.t;
+            mz = 0.0;
+            mt = 0.0;
+        }
+        mz = mz.max(smp.z.abs());
+        mt = mt.max(smp.theta.abs());
+    }
+    Ok([env_z, env_t])
 }

@@ -12,10 +12,6 @@ use std::collections::{BTreeMap, BTreeSet};
 /// them. The list may only shrink: a listed item that no longer occurs fails the test too, so
 /// it is struck off when it is fixed. Empty when the redesign is done.
 const NOT_YET_FIXED: &[&str] = &[
-    "long: cli::run",
-    "long: cli::run_cases",
-    "long: cli::run_continuation",
-    "long: figures::compute",
     "long: ros::node::run",
     "long: ros::node::worker",
     "long: ros::param_services::spawn",
