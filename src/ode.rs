@@ -10,10 +10,20 @@
 //!
 //! Each step solves the 12×12 stage system by simplified Newton with the exact Jacobian at the
 //! step's start (fixed-size nalgebra types, no allocation).
+//!
+//! **One compiled copy, checked at first use.** rustc 1.95.0 (LLVM 22) miscompiled the stage
+//! loop at opt-level 3 when it was monomorphised and inlined for each system (README, "Known
+//! compiler issue"). The numerical kernel is therefore not generic: the public functions are
+//! thin generic wrappers that hand the system over as an opaque `&dyn System`
+//! ([`std::hint::black_box`], so the optimiser can neither devirtualise nor clone the kernel per
+//! system), and every integration first runs [`self_check`] — the same machine code on linear
+//! oscillators with closed-form solutions, once per process — and refuses with
+//! [`OdeError::Miscompiled`] if this build gets it wrong.
 
 use crate::model::{Mat4, State, WheelsetParams};
 use nalgebra::SMatrix;
 use std::fmt;
+use std::sync::OnceLock;
 
 /// `[∂x/∂x0 | ∂x/∂p]`: the derivative of the discrete flow with respect to the initial state
 /// and the parameter.
@@ -87,6 +97,14 @@ pub enum OdeError {
         /// Time reached (s).
         time: f64,
     },
+    /// The integrator's start-up self-check ([`self_check`]) failed: this build of the crate
+    /// computes wrong numbers (a compiler miscompilation), so nothing is integrated.
+    Miscompiled {
+        /// Largest error found against the closed-form solutions (1, relative to O(1) values).
+        error: f64,
+        /// The error the check allows (1).
+        tolerance: f64,
+    },
 }
 
 impl fmt::Display for OdeError {
@@ -98,6 +116,14 @@ impl fmt::Display for OdeError {
             OdeError::NewtonFailed { time } => write!(
                 f,
                 "Radau IIA stage equations did not converge at t = {time:.6} s (solution too fast for the step)"
+            ),
+            OdeError::Miscompiled { error, tolerance } => write!(
+                f,
+                "the Radau IIA integrator failed its start-up self-check (error {error:.3e} against \
+                 the closed-form solution of a linear oscillator, {tolerance:.0e} allowed): this \
+                 build of hopf-wheelset was miscompiled and would give wrong numbers. Build the \
+                 crate at opt-level 2 or lower, e.g. in the Cargo.toml of the program: \
+                 [profile.release.package.hopf-wheelset] opt-level = 2 (README, \"Known compiler issue\")"
             ),
         }
     }
@@ -111,6 +137,7 @@ impl OdeError {
         match self {
             OdeError::NonFinite { .. } => OdeError::NonFinite { time },
             OdeError::NewtonFailed { .. } => OdeError::NewtonFailed { time },
+            e @ OdeError::Miscompiled { .. } => e,
         }
     }
 }
@@ -129,7 +156,8 @@ pub struct Stats {
 /// One Radau IIA step of size `h` from `x`. Halves internally (up to 8 times) when the stage
 /// Newton iteration fails, so that the caller always gets the state at `t + h`.
 pub fn step<S: System>(sys: &S, x: &State, h: f64, stats: &mut Stats) -> Result<State, OdeError> {
-    step_impl(sys, x, h, stats, None)
+    self_check()?;
+    step_impl(opaque(sys), x, h, stats, None)
 }
 
 /// One step as [`step`], also returning the exact derivative `[∂x(t+h)/∂x(t) | ∂x(t+h)/∂p]`
@@ -141,9 +169,19 @@ pub fn step_variational<S: System>(
     h: f64,
     stats: &mut Stats,
 ) -> Result<(State, Sensitivity), OdeError> {
+    self_check()?;
     let mut d = Sensitivity::zeros();
-    let y = step_impl(sys, x, h, stats, Some(&mut d))?;
+    let y = step_impl(opaque(sys), x, h, stats, Some(&mut d))?;
     Ok((y, d))
+}
+
+/// `sys` as a trait object the optimiser cannot see through: every system runs the one compiled
+/// copy of the kernel ([`step_impl`] and what it calls) that [`self_check`] tests. Without the
+/// `black_box`, a constant vtable would let LLVM devirtualise, specialise or clone the kernel per
+/// system, and a miscompiled clone would escape the check.
+#[inline(always)]
+fn opaque<S: System>(sys: &S) -> &dyn System {
+    std::hint::black_box(sys as &dyn System)
 }
 
 /// Chains a step's derivative `d` onto the accumulated one `acc` (both `[D | q]`).
@@ -157,8 +195,11 @@ fn chain(d: &Sensitivity, acc: &Sensitivity) -> Sensitivity {
     out
 }
 
-fn step_impl<S: System>(
-    sys: &S,
+/// The kernel: one step (halving internally), on a trait object. Never inlined, so that there is
+/// exactly one compiled copy (see [`opaque`]).
+#[inline(never)]
+fn step_impl(
+    sys: &dyn System,
     x: &State,
     h: f64,
     stats: &mut Stats,
@@ -213,7 +254,7 @@ fn identity_sensitivity() -> Sensitivity {
 /// `[∂y/∂x | ∂y/∂p]` for the step `y = x + Z₃` with converged stages `Z`: differentiating
 /// `Z = h (A ⊗ I) F(x + Z)` gives
 /// `(I − h (A ⊗ I) diag(J_i)) dZ = h (A ⊗ I) [diag(J_i) (1 ⊗ I) dx + F_p(x + Z) dp]`.
-fn stage_sensitivity<S: System>(sys: &S, x: &State, z: &[State; 3], h: f64) -> Option<Sensitivity> {
+fn stage_sensitivity(sys: &dyn System, x: &State, z: &[State; 3], h: f64) -> Option<Sensitivity> {
     let xs = [x + z[0], x + z[1], x + z[2]];
     let js = [sys.jac(&xs[0]), sys.jac(&xs[1]), sys.jac(&xs[2])];
     let fp = [
@@ -430,12 +471,7 @@ impl<T: Scalar> Lu4<T> {
 /// in Hairer's transformed variables. Returns the new state and the stage increments `Z_i`,
 /// or `None` if Newton fails.
 #[inline]
-fn try_step<S: System>(
-    sys: &S,
-    x: &State,
-    h: f64,
-    stats: &mut Stats,
-) -> Option<(State, [State; 3])> {
+fn try_step(sys: &dyn System, x: &State, h: f64, stats: &mut Stats) -> Option<(State, [State; 3])> {
     use num_complex::Complex64 as Cx;
     use radau5::{T, TI};
     let (g, al, be) = radau5::eigen();
@@ -521,10 +557,24 @@ pub fn integrate_observed<S: System>(
     stats: &mut Stats,
     mut observe: impl FnMut(usize, f64, &State),
 ) -> Result<State, OdeError> {
+    self_check()?;
+    steps(opaque(sys), x0, duration, n, stats, &mut observe)
+}
+
+/// The loop of [`integrate_observed`] (not generic: one compiled copy, see [`opaque`]).
+#[inline(never)]
+fn steps(
+    sys: &dyn System,
+    x0: &State,
+    duration: f64,
+    n: usize,
+    stats: &mut Stats,
+    observe: &mut dyn FnMut(usize, f64, &State),
+) -> Result<State, OdeError> {
     let h = duration / n as f64;
     let mut x = *x0;
     for k in 1..=n {
-        x = step(sys, &x, h, stats).map_err(|e| e.at((k - 1) as f64 * h))?;
+        x = step_impl(sys, &x, h, stats, None).map_err(|e| e.at((k - 1) as f64 * h))?;
         observe(k, k as f64 * h, &x);
     }
     Ok(x)
@@ -576,16 +626,138 @@ pub fn integrate_sensitivity_observed<S: System>(
     stats: &mut Stats,
     mut observe: impl FnMut(&State, &State, f64),
 ) -> Result<(State, Sensitivity), OdeError> {
+    self_check()?;
+    sensitivity_steps(opaque(sys), x0, duration, n, stats, &mut observe)
+}
+
+/// The loop of [`integrate_sensitivity_observed`] (not generic: one compiled copy, see
+/// [`opaque`]).
+#[inline(never)]
+fn sensitivity_steps(
+    sys: &dyn System,
+    x0: &State,
+    duration: f64,
+    n: usize,
+    stats: &mut Stats,
+    observe: &mut dyn FnMut(&State, &State, f64),
+) -> Result<(State, Sensitivity), OdeError> {
     let h = duration / n as f64;
     let mut x = *x0;
     let mut acc = identity_sensitivity();
     for k in 1..=n {
-        let (y, d) = step_variational(sys, &x, h, stats).map_err(|e| e.at((k - 1) as f64 * h))?;
+        let mut d = Sensitivity::zeros();
+        let y = step_impl(sys, &x, h, stats, Some(&mut d)).map_err(|e| e.at((k - 1) as f64 * h))?;
         acc = chain(&d, &acc);
         observe(&x, &y, h);
         x = y;
     }
     Ok((x, acc))
+}
+
+/// Largest error [`self_check`] allows against the closed forms (1; the values are O(1)). The
+/// method's own error in the check (20 steps of 0.05 s on ω = 1 and 2 rad/s) is 5.0e-9 at most
+/// (state, fundamental matrix and parameter derivative alike), round-off 1e-15; the
+/// miscompilation this guards against gave errors of order 1. A build whose kernel is wrong by
+/// more than 1e-7 (20 times the method's error) is refused.
+pub const SELF_CHECK_TOLERANCE: f64 = 1e-7;
+
+/// The self-check's system: two linear oscillators `ẍ = −x + p`, `θ̈ = −4θ + p` (state
+/// `(x, ẋ, θ, θ̇)`, nondimensional), whose solutions and sensitivities have closed forms.
+struct CheckOscillators;
+
+impl CheckOscillators {
+    const OMEGA: [f64; 2] = [1.0, 2.0];
+}
+
+impl System for CheckOscillators {
+    fn f(&self, x: &State) -> State {
+        let [w1, w2] = Self::OMEGA;
+        State::new(x[1], -w1 * w1 * x[0], x[3], -w2 * w2 * x[2])
+    }
+    fn jac(&self, _: &State) -> Mat4 {
+        let [w1, w2] = Self::OMEGA;
+        let mut j = Mat4::zeros();
+        j[(0, 1)] = 1.0;
+        j[(1, 0)] = -w1 * w1;
+        j[(2, 3)] = 1.0;
+        j[(3, 2)] = -w2 * w2;
+        j
+    }
+    fn f_param(&self, _: &State) -> State {
+        State::new(0.0, 1.0, 0.0, 1.0)
+    }
+}
+
+/// Largest deviation of the kernel's results on [`CheckOscillators`] from x0 = (1, 0, 1, 0)
+/// over `t` (s) from the closed forms: per oscillator of frequency ω, with c = cos ωt,
+/// s = sin ωt, the state is (c, −ω s), the fundamental matrix `[[c, s/ω], [−ω s, c]]`, and the
+/// derivative with respect to the forcing p is ((1 − c)/ω², s/ω). `plain` comes from the
+/// kernel without, `sens` with the variational equations. A failed integration or a non-finite
+/// value counts as an infinite error.
+fn self_check_error(
+    t: f64,
+    plain: &Result<State, OdeError>,
+    sens: &Result<(State, Sensitivity), OdeError>,
+) -> f64 {
+    let (Ok(x), Ok((y, d))) = (plain, sens) else {
+        return f64::INFINITY;
+    };
+    if !x
+        .iter()
+        .chain(y.iter())
+        .chain(d.iter())
+        .all(|v| v.is_finite())
+    {
+        return f64::INFINITY;
+    }
+    let mut exact_x = State::zeros();
+    let mut exact_d = Sensitivity::zeros();
+    for (b, w) in CheckOscillators::OMEGA.into_iter().enumerate() {
+        let (s, c) = (w * t).sin_cos();
+        let i = 2 * b;
+        exact_x[i] = c;
+        exact_x[i + 1] = -w * s;
+        exact_d[(i, i)] = c;
+        exact_d[(i, i + 1)] = s / w;
+        exact_d[(i + 1, i)] = -w * s;
+        exact_d[(i + 1, i + 1)] = c;
+        exact_d[(i, 4)] = (1.0 - c) / (w * w);
+        exact_d[(i + 1, 4)] = s / w;
+    }
+    (x - exact_x)
+        .amax()
+        .max((y - exact_x).amax())
+        .max((d - exact_d).amax())
+}
+
+/// Checks once per process that this build integrates correctly. The kernel that every
+/// integration uses (its one compiled copy, the system passed as an opaque trait object)
+/// integrates two linear oscillators (ω = 1 and 2 rad/s, forced by the parameter) over 1 s in
+/// 20 steps, with and without the variational equations, and must match their closed forms
+/// (state, fundamental matrix, parameter derivative) to [`SELF_CHECK_TOLERANCE`]. About 30 µs,
+/// once; afterwards one atomic load. Every public integration function calls it first, so a
+/// miscompiled build refuses with [`OdeError::Miscompiled`] instead of returning wrong numbers.
+pub fn self_check() -> Result<(), OdeError> {
+    static RESULT: OnceLock<Result<(), OdeError>> = OnceLock::new();
+    RESULT
+        .get_or_init(|| {
+            let (t, n) = (1.0, 20);
+            let x0 = State::new(1.0, 0.0, 1.0, 0.0);
+            let sys = opaque(&CheckOscillators);
+            let mut st = Stats::default();
+            let plain = steps(sys, &x0, t, n, &mut st, &mut |_, _, _| {});
+            let sens = sensitivity_steps(sys, &x0, t, n, &mut st, &mut |_, _, _| {});
+            let error = self_check_error(t, &plain, &sens);
+            if error <= SELF_CHECK_TOLERANCE {
+                Ok(())
+            } else {
+                Err(OdeError::Miscompiled {
+                    error,
+                    tolerance: SELF_CHECK_TOLERANCE,
+                })
+            }
+        })
+        .clone()
 }
 
 /// Classical explicit Runge–Kutta 4 with `n` fixed steps: the independent reference the tests
@@ -617,9 +789,75 @@ mod tests {
         }
     }
 
+    /// The self-check passes in the build under test (CI runs this at opt-level 3 too), and the
+    /// method's own error on the check problem is what `SELF_CHECK_TOLERANCE` is set from.
+    #[test]
+    fn self_check_passes_with_margin() {
+        assert_eq!(self_check(), Ok(()));
+        let x0 = State::new(1.0, 0.0, 1.0, 0.0);
+        let sys = CheckOscillators;
+        let mut st = Stats::default();
+        let plain = integrate(&sys, &x0, 1.0, 20, &mut st);
+        let sens = integrate_sensitivity(&sys, &x0, 1.0, 20, &mut st);
+        let e = self_check_error(1.0, &plain, &sens);
+        // the method's error (5th order): 5.0e-9, 20x below the tolerance
+        assert!(e > 1e-9 && e < 1e-8, "self-check error {e:e}");
+        // and it is the truncation error: 10 steps give 2^5 = 32 times more
+        let plain10 = integrate(&sys, &x0, 1.0, 10, &mut st);
+        let sens10 = integrate_sensitivity(&sys, &x0, 1.0, 10, &mut st);
+        let ratio = self_check_error(1.0, &plain10, &sens10) / e;
+        assert!(ratio > 25.0 && ratio < 40.0, "ratio {ratio}");
+    }
+
+    /// The self-check refuses wrong results: a perturbed state, a perturbed sensitivity, a NaN
+    /// and a failed integration each exceed the tolerance.
+    #[test]
+    fn self_check_catches_wrong_results() {
+        let x0 = State::new(1.0, 0.0, 1.0, 0.0);
+        let sys = CheckOscillators;
+        let mut st = Stats::default();
+        let plain = integrate(&sys, &x0, 1.0, 20, &mut st).unwrap();
+        let sens = integrate_sensitivity(&sys, &x0, 1.0, 20, &mut st).unwrap();
+        let mut bad_x = plain;
+        bad_x[1] += 1e-6;
+        let mut bad_d = sens.1;
+        bad_d[(3, 4)] -= 1e-6;
+        let mut nan_d = sens.1;
+        nan_d[(0, 0)] = f64::NAN;
+        let failed = Err(OdeError::NewtonFailed { time: 0.5 });
+        for e in [
+            self_check_error(1.0, &Ok(bad_x), &Ok(sens)),
+            self_check_error(1.0, &Ok(plain), &Ok((sens.0, bad_d))),
+            self_check_error(1.0, &Ok(plain), &Ok((sens.0, nan_d))),
+            self_check_error(1.0, &failed, &Ok(sens)),
+        ] {
+            assert!(e > SELF_CHECK_TOLERANCE, "error {e:e} not refused");
+        }
+    }
+
+    /// The refusal names the cause and the fix.
+    #[test]
+    fn miscompiled_error_names_cause_and_fix() {
+        let e = OdeError::Miscompiled {
+            error: 0.9,
+            tolerance: SELF_CHECK_TOLERANCE,
+        };
+        let text = e.to_string();
+        for part in [
+            "self-check",
+            "miscompiled",
+            "opt-level = 2",
+            "hopf-wheelset",
+        ] {
+            assert!(text.contains(part), "{text}");
+        }
+        assert_eq!(e.clone().at(3.0), e);
+    }
+
     /// Regression guard: this exact test failed (O(1) errors) when the crate was built at
-    /// opt-level 3 by rustc 1.95.0, and passed after unrelated edits — a miscompilation, see
-    /// Cargo.toml. Kept inside the crate, where it was seen to fail.
+    /// opt-level 3 by rustc 1.95.0 with the kernel generic and inlined per system — an LLVM
+    /// x86 backend miscompilation (docs/decisions/opt-level-3-stage-kernel.md). Kept inside the
+    /// crate, where it was seen to fail; CI runs it at opt-level 3.
     #[test]
     fn order_five_on_an_oscillator() {
         #[rustfmt::skip]
