@@ -17,6 +17,9 @@
 //!   and other special points) and the orbit at a requested forward speed on either
 //!   (re-exported as [`weber`], [`continuation`]; [`orbit`] is [`periodic::orbit`]);
 //! - [`control`]: observing progress and cancelling long computations;
+//! - [`model::flange`]: the flange contact force φ(z) of issue 11 (a force law of the model);
+//! - [`mesh`]: step meshes that resolve the flange contact, fixed per Newton solve;
+//! - [`flange_branch`]: the flanged branch, located folds and multiplier crossings, critical speeds;
 //! - [`simulate`]: direct simulation (time series);
 //! - [`parallel`]: independent cases on the free cores.
 
@@ -30,7 +33,11 @@ pub mod cli;
 pub mod config;
 pub mod control;
 pub mod figures;
+pub mod flange_branch;
+#[cfg(feature = "plot")]
+pub mod flange_plot;
 pub mod hopf;
+pub mod mesh;
 pub mod model;
 pub mod ode;
 pub mod parallel;

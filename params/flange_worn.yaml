@@ -1,0 +1,38 @@
+# The default wheelset with a worn profile: a rolling-radius difference that steepens towards the
+# flange (p3 = 2.0e6 s^-2, far above the bound (76) p3 < 311 h3 = 3219 s^-2: subcritical Hopf
+# point), and the flange of params/flange_conical.yaml (issue 11). Bistable between the fold of
+# the periodic branch (the nonlinear critical speed) and V0.
+/**:
+  ros__parameters:
+    a: 41400.0  # A = f k/(m b), yaw-lateral creep stiffness (eq. 48) [s^-2]
+    h1: 10.35  # linear rail-profile coefficient (eq. 48) [s^-2]
+    h3: 10.35  # cubic rail-profile coefficient (eq. 48) [s^-2]
+    p1: 3219.0  # linear wheel-profile coefficient (eq. 48) [s^-2]
+    p3: 2000000.0  # cubic wheel-profile coefficient (eq. 48) [s^-2]
+    rho: 0.00225  # spin/lateral creep ratio f23/(f b) (eq. 48) [1]
+    sigma: 1.0  # inertia ratio 2 m b^2/(I k) (eq. 48) [1]
+    k: 2.0  # creep-force factor in Gamma = f k/(m V) [1]
+    mass: 907.0  # wheelset mass m [kg]
+    creep_coefficient: 13350000.0  # lateral/longitudinal creep coefficient f [N]
+    semi_gauge: 0.7112  # semi-gauge b of the track [m]
+    wheel_radius: 0.4572  # rolling radius r [m]
+    axle_load: 133500.0  # total axle load W [N]
+    flange_stiffness: 14600000.0  # lateral flange contact stiffness (0 = no flange, the paper's model) [N/m]
+    flange_clearance: 0.0091  # flangeway clearance at the centred position [m]
+    flange_smoothing: 0.0005  # width of the C2 transition into full flange stiffness [m]
+    epsilon_max: 0.5  # largest amplitude parameter epsilon of the sweep [1]
+    epsilon_points: 25  # number of epsilon values in the sweep [1]
+    weber_tolerance: 1e-11  # relative convergence tolerance of Weber's iteration (44) [1]
+    weber_max_iterations: 200  # cap on Weber iterations per epsilon [1]
+    steps_per_period: 400  # Radau IIA steps per period: Weber's sweep, orbits at a speed, simulation [1]
+    simulation_speed: 3.3  # forward speed of the simulated time series [m/s]
+    simulation_duration: 60.0  # length of the simulated time series [s]
+    simulation_samples: 600  # number of samples of the simulated time series [1]
+    simulation_initial_z: 0.01  # initial lateral displacement z(0) = y/b of the simulation [1]
+    max_speed_ratio: 3.0  # continuation ends at this V/V0 [1]
+    max_lateral_amplitude: 5.0  # continuation ends at this max|z| (z = y/b) [1]
+    continuation_steps_per_period: 100  # Radau IIA steps per period along the continued branch [1]
+    continuation_step: 0.02  # initial pseudo-arclength step (scaled unknowns) [1]
+    continuation_max_points: 2000  # cap on the number of continuation points [1]
+    branch_method: 0  # 0 = Weber's algorithm (paper), 1 = continuation [1]
+    weber_acceleration: 0  # 0 = chord iteration (44) as in the paper, 1 = Newton on the same unknowns [1]
