@@ -231,6 +231,14 @@ pub fn analyse_field<L: ForceLaw>(
 /// of the last loss of stability; returns the bracket's midpoint, the eigenvalue with the
 /// largest real part there and its eigenvector (the start of the bordered Newton iteration).
 fn bracket_crossing<L: ForceLaw>(field: &VectorField<L>) -> Result<(f64, C64, CVec4), HopfError> {
+    // nalgebra's Schur iteration never ends on a non-finite matrix: refuse those first
+    for g in [1e-3, 1.0, 1e9] {
+        if !field.linear_matrix(g).iter().all(|v| v.is_finite()) {
+            return Err(HopfError::NoCrossing(format!(
+                "the linearisation A(Gamma) is not finite at Gamma = {g:e} 1/s (a coefficient overflows)"
+            )));
+        }
+    }
     let unstable = |g: f64| eigen::spectrum_summary(&field.linear_matrix(g)).0;
     let n = 241;
     let (lo, hi) = (1e-3f64, 1e9f64);

@@ -123,7 +123,11 @@ impl<const ROW: usize> ForceLaw for CubicProfile<ROW> {
     #[inline]
     fn add_jacobian(&self, x: &State, _gamma: f64, j: &mut Mat4) {
         j[(ROW, 0)] -= self.c1;
-        j[(ROW, 0)] -= 3.0 * self.c3 * (x[0] * x[0]);
+        // at z = 0 the cubic term is exactly 0: skipped, so that a huge c3 (3·c3 overflowing to
+        // inf, inf·0 = NaN) cannot poison A(Γ) at the equilibrium
+        if x[0] != 0.0 {
+            j[(ROW, 0)] -= 3.0 * self.c3 * (x[0] * x[0]);
+        }
     }
     fn multilinear_at_rest(&self, dirs: &[&CVec4]) -> CVec4 {
         let mut v = CVec4::zeros();
@@ -214,5 +218,19 @@ mod tests {
         assert!((d3 - c).amax() < 1e-6 * c.amax().max(1.0), "{d3} vs {c}");
         assert_eq!(f.second_at_rest(&cu, &cu), CVec4::zeros());
         assert_eq!(f.laws.multilinear_at_rest(&[&cu; 4]), CVec4::zeros());
+    }
+
+    /// A cubic coefficient so large that `3·h3` overflows leaves `A(Γ)` finite (it does not
+    /// enter there), and the Hopf point is found as for any `h3` (it used to hang in the Schur
+    /// iteration on a NaN matrix).
+    #[test]
+    fn a_huge_cubic_coefficient_leaves_the_linearisation_finite() {
+        let mut p = WheelsetParams::paper();
+        p.h3 = 1e308;
+        let f = VectorField::new(&p);
+        assert!(f.linear_matrix(9000.0).iter().all(|v| v.is_finite()));
+        let h = crate::hopf::analyse(&p).expect("Hopf point");
+        let h0 = crate::hopf::analyse(&WheelsetParams::paper()).unwrap();
+        assert_eq!(h.critical_speed, h0.critical_speed);
     }
 }
