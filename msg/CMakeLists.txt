@@ -9,6 +9,7 @@ find_package(std_msgs REQUIRED)
 # The Rust node (src/ros/messages.rs) mirrors these field for field; tests/msg_layout.rs checks it.
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Complex.msg"
+  "msg/ResultStatus.msg"
   "msg/Sample.msg"
   "msg/HopfPoint.msg"
   "msg/BranchPoint.msg"

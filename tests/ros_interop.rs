@@ -200,6 +200,21 @@ fn parameters_set_like_ros2_param_set_recompute_and_invalid_ones_are_refused() {
             && l["msg"].as_str().unwrap().contains(reason)),
         "{logs:?}"
     );
+    // every record names its call site (file and line of the `log.warn(..)` / `log.info(..)`
+    // call, as rcl's macros do), not the logger's own: that line of the source logs
+    for l in logs.iter().filter(|l| l["name"] == "hopf_wheelset") {
+        let file = l["file"].as_str().unwrap();
+        let line = l["line"].as_u64().unwrap() as usize;
+        let text = std::fs::read_to_string(common::root().join(file))
+            .unwrap_or_else(|e| panic!("/rosout names file {file}: {e}"));
+        let at = text.lines().nth(line - 1).unwrap_or_default();
+        assert!(
+            [".info(", ".warn(", ".error(", "refusals.warn"]
+                .iter()
+                .any(|c| at.contains(c)),
+            "/rosout record {l:?} points at {file}:{line}, not a logging call: {at:?}"
+        );
+    }
     let got = peer(&node, &["set", n, "epsilon_points", "0"]);
     let reason = got["results"][0]["reason"].as_str().unwrap().to_string();
     assert_eq!(got["results"][0]["successful"], Value::Bool(false));
@@ -302,8 +317,17 @@ fn a_burst_of_changes_never_publishes_a_stale_result_after_a_newer_one() {
             .iter()
             .map(|v| v.as_u64().unwrap())
             .collect();
+        // ~/hopf_point is published again as each result of its revision comes: the same
+        // revision several times in a row, never an older one after a newer
+        let increase = |w: &[u64]| {
+            if key == "hopf_revisions" {
+                w[0] <= w[1]
+            } else {
+                w[0] < w[1]
+            }
+        };
         assert!(
-            revs.windows(2).all(|w| w[0] < w[1]),
+            revs.windows(2).all(increase),
             "{key}: revisions must only increase: {revs:?}"
         );
         assert_eq!(*revs.last().unwrap(), last, "{key}: {revs:?}");
@@ -571,4 +595,204 @@ fn interop_prerequisites_are_reported() {
     // Runs everywhere: says loudly (or fails under CI=true) when the interop tests are skipped.
     let _ = ready("prerequisites");
     let _ = Path::new(BIN);
+}
+
+/// The events of `peer revision` for `topic` at `rev`, in arrival order.
+fn events_of<'a>(got: &'a Value, topic: &str, rev: u64) -> Vec<&'a Value> {
+    got["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["topic"] == topic && e["revision"].as_u64() == Some(rev))
+        .collect()
+}
+
+const PENDING: u64 = 0;
+const VALID: u64 = 1;
+const FAILED: u64 = 2;
+
+#[test]
+fn results_are_published_as_they_come_hopf_point_first_within_50_ms() {
+    if !ready("results_as_they_come") {
+        return;
+    }
+    // defaults: Weber's sweep about 0.8 s, then the continuation and the simulation
+    let node = NodeProc::start(51, &[]);
+    node.wait_log("parameter revision 0: time series");
+    let got = peer(
+        &node,
+        &[
+            "revision",
+            "/hopf_wheelset",
+            "h3",
+            "20.7",
+            "--orbit",
+            "0@3.4",
+        ],
+    );
+    assert_eq!(got["results"][0]["successful"], Value::Bool(true), "{got}");
+    let base = u(&got["base"]);
+    let rev = base + 1;
+    let first = |topic: &str| -> f64 {
+        let e = events_of(&got, topic, rev);
+        f(&e.first()
+            .unwrap_or_else(|| panic!("no {topic} of revision {rev}: {}", got["events"]))["t"])
+    };
+    let t_set = f(&got["t_set"]);
+    let hopf_after = first("hopf_point") - t_set;
+    loud(&format!(
+        "MEASURED results as they come (defaults, after the set's response): hopf_point {:.1} ms, \
+         branch {:.3} s, continued_branch {:.3} s, time_series {:.3} s (set round trip {:.1} ms)",
+        1e3 * hopf_after,
+        first("branch") - t_set,
+        first("continued_branch") - t_set,
+        first("time_series") - t_set,
+        1e3 * (t_set - f(&got["t_sent"]))
+    ));
+    assert!(
+        hopf_after < 0.050,
+        "hopf_point of revision {rev} {:.1} ms after the accepted set",
+        1e3 * hopf_after
+    );
+    // Hopf point first, then the branches, then the time series
+    assert!(first("hopf_point") < first("branch"));
+    assert!(first("branch") < first("continued_branch"));
+    assert!(first("continued_branch") < first("time_series"));
+    // the first hopf_point of the revision: everything else pending; the last: all valid
+    let hp = events_of(&got, "hopf_point", rev);
+    for k in [
+        "branch_status",
+        "continued_branch_status",
+        "time_series_status",
+    ] {
+        assert_eq!(u(&hp[0]["statuses"][k]["state"]), PENDING, "{k}: {hp:?}");
+        assert_eq!(
+            u(&hp.last().unwrap()["statuses"][k]["state"]),
+            VALID,
+            "{k}: {hp:?}"
+        );
+    }
+    // each hopf_point after the first tells one more result valid, in the order published
+    assert_eq!(hp.len(), 4, "{hp:?}");
+    for topic in ["branch", "continued_branch", "time_series"] {
+        let e = events_of(&got, topic, rev);
+        assert_eq!(e.len(), 1, "{topic}: {e:?}");
+        assert_eq!(u(&e[0]["status"]["state"]), VALID);
+        assert!(u(&e[0]["count"]) > 0, "{topic}: {e:?}");
+    }
+    // nothing of the previous revision after the new one started
+    let t0 = first("hopf_point");
+    assert!(
+        got["events"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|e| u(&e["revision"]) == rev || f(&e["t"]) < t0),
+        "{}",
+        got["events"]
+    );
+    // ~/get_orbit called right after the set: answered from revision 0, saying that revision 1
+    // is being computed
+    let o = &got["orbit"];
+    assert_eq!(o["success"], Value::Bool(true), "{o}");
+    assert_eq!(u(&o["parameters_revision"]), base, "{o}");
+    assert_eq!(u(&o["latest_revision"]), rev, "{o}");
+    let m = o["message"].as_str().unwrap();
+    assert!(
+        m.starts_with(&format!(
+            "parameter revision {rev} is being computed; this answer is from revision {base}"
+        )),
+        "{m}"
+    );
+    // ... and once it is done, from revision 1 without a note
+    let o = &got["orbit_after"];
+    assert_eq!(
+        (u(&o["parameters_revision"]), u(&o["latest_revision"])),
+        (rev, rev),
+        "{o}"
+    );
+    assert!(!o["message"].as_str().unwrap().contains("being computed"));
+}
+
+#[test]
+fn a_failed_computation_is_published_as_failed_for_its_revision() {
+    if !ready("failed_results") {
+        return;
+    }
+    let node = NodeProc::start(52, &["-p", "epsilon_points:=5"]);
+    node.wait_log("parameter revision 0: time series");
+    // accepted (it has a Hopf point), but the continuation's starting orbit and the simulation
+    // fail (Radau IIA stage equations at t = 0: the solution is too fast for the step)
+    let got = peer(
+        &node,
+        &[
+            "revision",
+            "/hopf_wheelset",
+            "h3",
+            "1e308",
+            "--orbit",
+            "0@3.4",
+        ],
+    );
+    assert_eq!(got["results"][0]["successful"], Value::Bool(true), "{got}");
+    let rev = u(&got["base"]) + 1;
+    let latest = &got["latest"];
+    // the latched topics all say revision 1: no stale numbers of revision 0 presented as current
+    let c = &latest["continued_branch"];
+    assert_eq!(u(&c["hopf"]["parameters_revision"]), rev);
+    assert_eq!(u(&c["status"]["state"]), FAILED, "{c}");
+    assert!(
+        c["status"]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("did not converge"),
+        "{}",
+        c["status"]
+    );
+    assert!(c["points"].as_array().unwrap().is_empty());
+    assert!(c["special_points"].as_array().unwrap().is_empty());
+    let ts = &latest["time_series"];
+    assert_eq!(u(&ts["parameters_revision"]), rev);
+    assert_eq!(u(&ts["status"]["state"]), FAILED, "{}", ts["status"]);
+    assert!(
+        ts["status"]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("simulation"),
+        "{}",
+        ts["status"]
+    );
+    assert!(ts["samples"].as_array().unwrap().is_empty());
+    // Weber's sweep stops at its first epsilon: a valid (empty, stopped) branch, as the CLI's
+    let b = &latest["branch"];
+    assert_eq!(u(&b["hopf"]["parameters_revision"]), rev);
+    assert_eq!(u(&b["status"]["state"]), VALID);
+    assert_eq!(b["stopped"], Value::Bool(true));
+    // ~/hopf_point says which results of revision 1 are valid, with the reasons
+    let hp = &latest["hopf_point"];
+    assert_eq!(u(&hp["parameters_revision"]), rev);
+    assert_eq!(u(&hp["branch_status"]["state"]), VALID);
+    assert_eq!(u(&hp["continued_branch_status"]["state"]), FAILED);
+    assert_eq!(
+        hp["continued_branch_status"]["reason"],
+        c["status"]["reason"]
+    );
+    assert_eq!(u(&hp["time_series_status"]["state"]), FAILED);
+    assert_eq!(hp["time_series_status"]["reason"], ts["status"]["reason"]);
+    // get_orbit refuses for revision 1 rather than answer from revision 0
+    let o = &got["orbit_after"];
+    assert_eq!(o["success"], Value::Bool(false), "{o}");
+    assert_eq!(u(&o["parameters_revision"]), rev);
+    assert!(
+        o["message"]
+            .as_str()
+            .unwrap()
+            .contains("no continued branch"),
+        "{o}"
+    );
+}
+
+fn u(v: &Value) -> u64 {
+    v.as_u64()
+        .unwrap_or_else(|| panic!("not an unsigned integer: {v}"))
 }

@@ -458,6 +458,17 @@ fn a_change_in_the_middle_of_a_long_sweep_supersedes_it_and_nothing_stale_follow
     };
     for topic in ["hopf_point", "branch", "time_series", "continued_branch"] {
         let r = revs(topic);
+        // ~/hopf_point comes first for every revision (revision 1's too: computed before it was
+        // superseded) and again as each of its results is published: never decreasing
+        if topic == "hopf_point" {
+            assert!(
+                r.windows(2).all(|w| w[0] <= w[1]),
+                "{topic}: revisions must never decrease: {r:?} (order {})",
+                got["order"]
+            );
+            assert_eq!(r.last(), Some(&3), "{topic}: {r:?}");
+            continue;
+        }
         assert!(
             r.windows(2).all(|w| w[0] < w[1]),
             "{topic}: revisions must only increase: {r:?} (order {})",

@@ -8,3 +8,4 @@ bool stopped                    # true if Weber's iteration stopped converging b
 float64 stop_epsilon            # epsilon of the failed attempt (NaN when not stopped)
 string stop_reason              # why it stopped (empty when not stopped)
 float64 compute_time            # wall-clock time of the computation (s)
+ResultStatus status             # VALID, or FAILED for hopf.parameters_revision (then points is empty)

@@ -11,3 +11,4 @@ string end_detail               # for step_too_small: what failed (empty otherwi
 uint32 steps_tried              # predictor-corrector steps tried (accepted and rejected)
 uint32 newton_iterations        # Newton iterations in all
 float64 compute_time            # wall-clock time of the continuation (s)
+ResultStatus status             # VALID, or FAILED for hopf.parameters_revision (then points and special_points are empty)

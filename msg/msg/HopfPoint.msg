@@ -24,3 +24,10 @@ float64 first_lyapunov         # first Lyapunov coefficient l1 (dimensionless); 
 bool supercritical             # l1 < 0: stable orbits bifurcate at speeds above V0
 float64 eta0                   # leading-order mu(epsilon)/epsilon^2 predicted by l1 (1/s)
 float64 lateral_amplitude_per_epsilon  # leading-order max|z|/epsilon (dimensionless)
+
+# Which results of this parameter revision are valid. ~/hopf_point is published as soon as the
+# Hopf point is known (all three PENDING), and again as each result is published or fails.
+# Inside Branch and ContinuedBranch: the state when that message was published.
+ResultStatus branch_status             # ~/branch (Weber's branch)
+ResultStatus continued_branch_status   # ~/continued_branch (what ~/get_orbit answers from)
+ResultStatus time_series_status        # ~/time_series

@@ -12,3 +12,4 @@ float64 duration                # simulated duration (s)
 float64 critical_speed          # V0 of the same parameter set (m/s), for reference
 float64[4] initial_state        # (z, dz/dt, theta, dtheta/dt) at t = 0
 Sample[] samples                # at t = duration i/(n - 1), i = 0 .. n-1
+ResultStatus status             # VALID, or FAILED for parameters_revision (then samples is empty)

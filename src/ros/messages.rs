@@ -121,6 +121,39 @@ pub fn parameters_hash(config: &Config) -> u64 {
     h
 }
 
+/// `hopf_wheelset_msgs/ResultStatus`: whether one result of a parameter revision is valid.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename = "ResultStatus")]
+pub struct ResultStatus {
+    /// [`ResultStatus::PENDING`], [`ResultStatus::VALID`] or [`ResultStatus::FAILED`]
+    pub state: u8,
+    /// why it failed (empty unless FAILED)
+    pub reason: String,
+}
+
+impl ResultStatus {
+    /// Being computed (not yet published for this revision).
+    pub const PENDING: u8 = 0;
+    /// Computed: the message's numbers belong to this revision.
+    pub const VALID: u8 = 1;
+    /// The computation failed for this revision: no numbers, `reason` says why.
+    pub const FAILED: u8 = 2;
+    /// A valid result.
+    pub fn valid() -> Self {
+        Self {
+            state: Self::VALID,
+            reason: String::new(),
+        }
+    }
+    /// A failed computation, with its reason.
+    pub fn failed(reason: impl Into<String>) -> Self {
+        Self {
+            state: Self::FAILED,
+            reason: reason.into(),
+        }
+    }
+}
+
 /// `hopf_wheelset_msgs/HopfPoint`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename = "HopfPoint")]
@@ -167,6 +200,12 @@ pub struct HopfPoint {
     pub eta0: f64,
     /// leading-order max|z|/epsilon (dimensionless)
     pub lateral_amplitude_per_epsilon: f64,
+    /// `~/branch` (Weber's branch) of this revision
+    pub branch_status: ResultStatus,
+    /// `~/continued_branch` (what `~/get_orbit` answers from) of this revision
+    pub continued_branch_status: ResultStatus,
+    /// `~/time_series` of this revision
+    pub time_series_status: ResultStatus,
 }
 impl Message for HopfPoint {}
 
@@ -197,6 +236,9 @@ impl HopfPoint {
             supercritical: h.supercritical,
             eta0: h.eta0,
             lateral_amplitude_per_epsilon: h.lateral_amplitude_per_epsilon,
+            branch_status: ResultStatus::default(),
+            continued_branch_status: ResultStatus::default(),
+            time_series_status: ResultStatus::default(),
         }
     }
 }
@@ -307,6 +349,8 @@ pub struct Branch {
     pub stop_reason: String,
     /// wall-clock time of the computation (s)
     pub compute_time: f64,
+    /// VALID, or FAILED for `hopf.parameters_revision` (then `points` is empty)
+    pub status: ResultStatus,
 }
 impl Message for Branch {}
 
@@ -331,6 +375,21 @@ impl Branch {
                 .unwrap_or_default(),
             compute_time,
             header,
+            status: ResultStatus::valid(),
+        }
+    }
+
+    /// The message saying that Weber's branch failed for the parameter set of `hopf` (no orbits).
+    pub fn failed(hopf: HopfPoint, reason: &str, compute_time: f64) -> Self {
+        Self {
+            header: Header::now(),
+            hopf,
+            points: Vec::new(),
+            stopped: false,
+            stop_epsilon: f64::NAN,
+            stop_reason: String::new(),
+            compute_time,
+            status: ResultStatus::failed(reason),
         }
     }
 }
@@ -471,6 +530,9 @@ pub struct ContinuedBranch {
     pub newton_iterations: u32,
     /// wall-clock time of the continuation (s)
     pub compute_time: f64,
+    /// VALID, or FAILED for `hopf.parameters_revision` (then `points` and `special_points` are
+    /// empty)
+    pub status: ResultStatus,
 }
 impl Message for ContinuedBranch {}
 
@@ -496,6 +558,23 @@ impl ContinuedBranch {
             newton_iterations: u32::try_from(b.newton_iterations).unwrap_or(u32::MAX),
             compute_time,
             header,
+            status: ResultStatus::valid(),
+        }
+    }
+
+    /// The message saying that the continuation failed for the parameter set of `hopf`.
+    pub fn failed(hopf: HopfPoint, reason: &str, compute_time: f64) -> Self {
+        Self {
+            header: Header::now(),
+            hopf,
+            points: Vec::new(),
+            special_points: Vec::new(),
+            end: String::new(),
+            end_detail: String::new(),
+            steps_tried: 0,
+            newton_iterations: 0,
+            compute_time,
+            status: ResultStatus::failed(reason),
         }
     }
 }
@@ -520,6 +599,8 @@ pub struct TimeSeries {
     pub initial_state: [f64; 4],
     /// at t = duration i/(n - 1), i = 0 .. n-1
     pub samples: Vec<Sample>,
+    /// VALID, or FAILED for `parameters_revision` (then `samples` is empty)
+    pub status: ResultStatus,
 }
 impl Message for TimeSeries {}
 
@@ -535,6 +616,24 @@ impl TimeSeries {
             critical_speed,
             initial_state: ts.initial_state,
             samples: ts.samples.iter().map(Sample::from).collect(),
+            status: ResultStatus::valid(),
+        }
+    }
+
+    /// The message saying that the simulation of parameter revision `revision` (at `config`'s
+    /// `simulation_speed`) failed: no samples, the reason in `status`.
+    pub fn failed(revision: u32, config: &Config, critical_speed: f64, reason: &str) -> Self {
+        let b = &config.branch;
+        Self {
+            header: Header::now(),
+            parameters_revision: revision,
+            speed: b.simulation_speed,
+            gamma: config.wheelset.gamma_from_speed(b.simulation_speed),
+            duration: b.simulation_duration,
+            critical_speed,
+            initial_state: [b.simulation_initial_z, 0.0, 0.0, 0.0],
+            samples: Vec::new(),
+            status: ResultStatus::failed(reason),
         }
     }
 }
@@ -624,6 +723,9 @@ pub struct GetOrbitResponse {
     pub parameters_revision: u32,
     /// the orbits at that speed, in order along the branch (empty on failure)
     pub orbits: Vec<Orbit>,
+    /// newest accepted parameter revision; > `parameters_revision`: its branch is still being
+    /// computed and this answer is from the older set (`message` says so)
+    pub latest_revision: u32,
 }
 impl Message for GetOrbitResponse {}
 
@@ -635,6 +737,7 @@ impl GetOrbitResponse {
             message: message.into(),
             parameters_revision: revision,
             orbits: Vec::new(),
+            latest_revision: revision,
         }
     }
 }

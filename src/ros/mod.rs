@@ -5,12 +5,16 @@
 //! - [`messages`]: serde mirrors of `msg/` (`hopf_wheelset_msgs`);
 //! - [`params`]: the parameter bridge (ROS parameters ↔ [`crate::config::Config`]);
 //! - [`param_services`]: the six `rcl_interfaces` parameter services, served by the node;
-//! - [`node`]: publishers, the service, and the computation worker.
+//! - [`node`]: publishers and the services;
+//! - [`results`]: the computation worker, publishing each result as it comes, with its status;
+//! - [`revisions`]: answers from an older parameter revision say so.
 
 pub mod args;
 pub mod messages;
 pub mod node;
 pub mod param_services;
 pub mod params;
+pub mod results;
+pub mod revisions;
 
 pub use node::run_node;

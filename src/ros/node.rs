@@ -5,13 +5,12 @@
 //!   created; nothing heavy ever runs on it;
 //! - the six **parameter services**, the node's own ([`super::param_services`]): requests
 //!   drained as they arrive, real descriptors, atomic sets checked as a whole;
-//! - the **worker**: for each accepted parameter set (newest first, see [`params::Bridge`]) it
-//!   computes the Hopf point and Weber's branch on a blocking thread, publishes `~/hopf_point` and
-//!   `~/branch` (latched), then simulates and publishes `~/time_series` (latched), then continues
-//!   the branch past Weber's range and publishes `~/continued_branch` (latched), which
-//!   `~/get_orbit` answers from. A result whose parameter set was
-//!   superseded while it was computed is dropped, so a stale result is never published after a
-//!   newer one;
+//! - the **worker** ([`super::results`]): for each accepted parameter set (newest first, see
+//!   [`params::Bridge`]) it publishes each latched result as soon as it is computed, on blocking
+//!   threads: `~/hopf_point` first, then `~/branch`, `~/continued_branch` (which `~/get_orbit`
+//!   answers from) and `~/time_series`, each with its revision and status (a failed
+//!   computation is published as failed). A result whose parameter set was superseded while it
+//!   was computed is dropped, so a stale result is never published after a newer one;
 //! - the **pacer** of `~/branch_point`: publishes the points as the sweep finds them, at most one
 //!   per [`POINT_INTERVAL`], dropping points of superseded computations;
 //! - the **server** of `~/get_orbit`: each request is computed on a blocking thread from the
@@ -21,16 +20,13 @@
 //!   [`receive_requests`]: RustDDS drops samples a reader leaves untaken too long).
 
 use super::args::{self, RosArgs};
-use super::messages::{
-    self, BranchPoint, GetOrbitRequest, GetOrbitResponse, Header, ParamsId, PACKAGE,
-};
+use super::messages::{self, BranchPoint, GetOrbitRequest, GetOrbitResponse, PACKAGE};
 use super::param_services;
 use super::params::{self, Bridge, Job};
+use super::results;
 use crate::config::Config;
 use crate::continuation;
 use crate::hopf;
-use crate::simulate;
-use crate::weber;
 use ros2_client::log::LogLevel;
 use ros2_client::qos::{Durability, History};
 use ros2_client::{
@@ -38,8 +34,8 @@ use ros2_client::{
     Publisher, QosProfile, RosoutRaw, Server, ServiceMapping, ServiceTypeName,
 };
 use std::sync::{Arc, RwLock};
-use std::time::{Duration, Instant};
-use tokio::sync::{mpsc, watch};
+use std::time::Duration;
+use tokio::sync::mpsc;
 
 /// Least time between two `~/branch_point` samples (a flooded reliable writer can stall an rclpy
 /// reader for good; a default sweep of 25 points then streams in 0.5 s).
@@ -82,7 +78,11 @@ pub struct Log {
 }
 
 impl Log {
+    /// Logs `msg`; the `/rosout` record carries the file and line of the caller of
+    /// [`Log::info`] / [`Log::warn`] / [`Log::error`] (`#[track_caller]`), as rcl's macros do.
+    #[track_caller]
     fn log(&self, level: LogLevel, tag: &str, msg: &str) {
+        let at = std::panic::Location::caller();
         let t = messages::Time::now();
         eprintln!(
             "[{tag}] [{}.{:09}] [{}]: {msg}",
@@ -93,20 +93,23 @@ impl Log {
             level,
             &self.name,
             msg,
-            file!(),
+            at.file(),
             "",
-            line!(),
+            at.line(),
         );
     }
     /// INFO
+    #[track_caller]
     pub fn info(&self, msg: &str) {
         self.log(LogLevel::Info, "INFO", msg)
     }
     /// WARN
+    #[track_caller]
     pub fn warn(&self, msg: &str) {
         self.log(LogLevel::Warn, "WARN", msg)
     }
     /// ERROR
+    #[track_caller]
     pub fn error(&self, msg: &str) {
         self.log(LogLevel::Error, "ERROR", msg)
     }
@@ -121,7 +124,8 @@ pub struct Current {
     pub continued: Result<continuation::ContinuationBranch, String>,
 }
 
-type Shared = Arc<RwLock<Option<Arc<Current>>>>;
+/// The last finished computation, shared by the worker and the `~/get_orbit` server.
+pub type Shared = Arc<RwLock<Option<Arc<Current>>>>;
 
 /// `hopf-wheelset node [--ros-args …]`: runs the node until SIGINT/SIGTERM. Errors (bad
 /// arguments, invalid start-up parameters, no DDS) come back before anything is published.
@@ -257,17 +261,22 @@ async fn run(
 
     let current: Shared = Arc::new(RwLock::new(None));
     let (point_tx, point_rx) = mpsc::unbounded_channel();
-    tokio::spawn(pace_points(
+    tokio::spawn(results::pace_points(
         point_rx,
         point_pub,
         Arc::clone(&bridge),
         log.clone(),
     ));
-    tokio::spawn(serve_orbits(server, Arc::clone(&current), log.clone()));
-    tokio::spawn(worker(
+    tokio::spawn(serve_orbits(
+        server,
+        Arc::clone(&current),
+        Arc::clone(&bridge),
+        log.clone(),
+    ));
+    tokio::spawn(results::worker(
         jobs,
         Arc::clone(&bridge),
-        Publishers {
+        results::Publishers {
             hopf: hopf_pub,
             branch: branch_pub,
             time_series: ts_pub,
@@ -304,241 +313,6 @@ async fn wait_for_shutdown() {
     #[cfg(not(unix))]
     {
         let _ = tokio::signal::ctrl_c().await;
-    }
-}
-
-struct Publishers {
-    hopf: Publisher<messages::HopfPoint>,
-    branch: Publisher<messages::Branch>,
-    time_series: Publisher<messages::TimeSeries>,
-    continued: Publisher<messages::ContinuedBranch>,
-}
-
-/// Sleeps until `interval` has passed since `last`.
-async fn pace(last: Option<Instant>, interval: Duration) {
-    if let Some(t) = last {
-        let el = t.elapsed();
-        if el < interval {
-            tokio::time::sleep(interval - el).await;
-        }
-    }
-}
-
-async fn worker(
-    mut jobs: watch::Receiver<Job>,
-    bridge: Arc<Bridge>,
-    pubs: Publishers,
-    points: mpsc::UnboundedSender<BranchPoint>,
-    current: Shared,
-    log: Log,
-) {
-    let mut last_branch: Option<Instant> = None;
-    let mut last_ts: Option<Instant> = None;
-    let mut last_continued: Option<Instant> = None;
-    loop {
-        let job = *jobs.borrow_and_update();
-        let stale = |b: &Bridge| b.latest_revision() != job.revision;
-        let id = ParamsId {
-            revision: job.revision,
-            hash: messages::parameters_hash(&job.config),
-        };
-        let t0 = Instant::now();
-        let (b, tx) = (Arc::clone(&bridge), points.clone());
-        let computed = tokio::task::spawn_blocking(move || {
-            let h = hopf::analyse(&job.config.wheelset).map_err(|e| e.to_string())?;
-            let mut index = 0usize;
-            // a newer parameter set cancels the sweep between two iterations of (44)
-            let superseded = || b.latest_revision() != job.revision;
-            weber::sweep_until(
-                &job.config.wheelset,
-                &h,
-                &job.config.branch,
-                |p| {
-                    if !superseded() {
-                        let _ = tx.send(BranchPoint::new(Header::now(), job.revision, index, p));
-                    }
-                    index += 1;
-                },
-                &superseded,
-            )
-        })
-        .await
-        .unwrap_or_else(|e| Err(format!("the branch computation panicked: {e}")));
-        let secs = t0.elapsed().as_secs_f64();
-        match computed {
-            Err(e) => log.error(&format!(
-                "parameter revision {}: branch computation failed: {e}; still serving the previous results",
-                job.revision
-            )),
-            Ok(branch) if stale(&bridge) => log.info(&format!(
-                "parameter revision {} superseded while computing: cancelled after {} of {} orbits ({secs:.3} s), nothing published",
-                job.revision,
-                branch.points.len(),
-                job.config.branch.epsilon_points
-            )),
-            Ok(branch) => {
-                pace(last_branch, LATCHED_INTERVAL).await;
-                let msg = messages::Branch::new(id, &job.config, &branch, secs);
-                if !stale(&bridge) {
-                    if let Err(e) = pubs.hopf.async_publish(msg.hopf.clone()).await {
-                        log.warn(&format!("publishing hopf_point failed: {e:?}"));
-                    }
-                    if let Err(e) = pubs.branch.async_publish(msg).await {
-                        log.warn(&format!("publishing branch failed: {e:?}"));
-                    }
-                    last_branch = Some(Instant::now());
-                    log.info(&format!(
-                        "parameter revision {} (hash {:016x}): V0 = {:.6} m/s, {} branch points up to V = {:.4} m/s in {secs:.3} s{}",
-                        job.revision,
-                        id.hash,
-                        branch.hopf.critical_speed,
-                        branch.points.len(),
-                        branch.points.last().map_or(f64::NAN, |p| p.speed),
-                        branch.stopped.as_ref().map(|s| format!("; {s}")).unwrap_or_default()
-                    ));
-                    let v0 = branch.hopf.critical_speed;
-                    publish_time_series(&job, v0, &bridge, &pubs, &mut last_ts, &log).await;
-                    update_orbit_source(
-                        job,
-                        id,
-                        branch.hopf,
-                        &bridge,
-                        &pubs,
-                        &mut last_continued,
-                        &current,
-                        &log,
-                    )
-                    .await;
-                }
-            }
-        }
-        if jobs.changed().await.is_err() {
-            return;
-        }
-    }
-}
-
-/// Continues the branch past Weber's range (as `hopf-wheelset orbit` and `branch --method
-/// continuation` do), publishes it on `~/continued_branch` and makes it `~/get_orbit`'s source,
-/// unless a newer parameter set came meanwhile.
-#[allow(clippy::too_many_arguments)]
-async fn update_orbit_source(
-    job: Job,
-    id: ParamsId,
-    hopf: hopf::HopfPoint,
-    bridge: &Arc<Bridge>,
-    pubs: &Publishers,
-    last: &mut Option<Instant>,
-    current: &Shared,
-    log: &Log,
-) {
-    let t0 = Instant::now();
-    let b = Arc::clone(bridge);
-    let continued = tokio::task::spawn_blocking(move || {
-        let superseded = || b.latest_revision() != job.revision;
-        crate::continuation::continued_branch_until(&job.config, &hopf, |_| {}, &superseded)
-    })
-    .await
-    .unwrap_or_else(|e| Err(format!("the continuation panicked: {e}")));
-    let secs = t0.elapsed().as_secs_f64();
-    if bridge.latest_revision() != job.revision {
-        return;
-    }
-    match &continued {
-        Ok(b) => {
-            log.info(&format!(
-                "parameter revision {}: continued branch: {} orbits, {:.4} to {:.4} m/s, {} special points, ended by {:?}, in {secs:.3} s",
-                job.revision,
-                b.points.len(),
-                b.points.iter().map(|p| p.speed).fold(f64::INFINITY, f64::min),
-                b.points.iter().map(|p| p.speed).fold(0.0, f64::max),
-                b.special_points.len(),
-                b.end,
-            ));
-            let msg = messages::ContinuedBranch::new(id, &job.config, b, secs);
-            pace(*last, LATCHED_INTERVAL).await;
-            if bridge.latest_revision() == job.revision {
-                if let Err(e) = pubs.continued.async_publish(msg).await {
-                    log.warn(&format!("publishing continued_branch failed: {e:?}"));
-                }
-                *last = Some(Instant::now());
-            }
-        }
-        Err(e) => log.error(&format!(
-            "parameter revision {}: continuation failed: {e}; get_orbit will refuse",
-            job.revision
-        )),
-    }
-    if let Ok(mut c) = current.write() {
-        *c = Some(Arc::new(Current { job, continued }));
-    }
-}
-
-async fn publish_time_series(
-    job: &Job,
-    critical_speed: f64,
-    bridge: &Arc<Bridge>,
-    pubs: &Publishers,
-    last: &mut Option<Instant>,
-    log: &Log,
-) {
-    let cfg = job.config;
-    let t0 = Instant::now();
-    let b = Arc::clone(bridge);
-    let revision = job.revision;
-    let sim = tokio::task::spawn_blocking(move || {
-        simulate::simulate_until(&cfg, &|| b.latest_revision() != revision)
-    })
-    .await
-    .unwrap_or_else(|e| Err(format!("the simulation panicked: {e}")));
-    if bridge.latest_revision() != job.revision {
-        // superseded (and cancelled): nothing to report or publish
-        return;
-    }
-    match sim {
-        Err(e) => log.error(&format!(
-            "parameter revision {}: simulation failed: {e}",
-            job.revision
-        )),
-        Ok(ts) => {
-            pace(*last, LATCHED_INTERVAL).await;
-            if bridge.latest_revision() != job.revision {
-                return;
-            }
-            let msg = messages::TimeSeries::new(job.revision, &ts, critical_speed);
-            let computed = t0.elapsed().as_secs_f64();
-            if let Err(e) = pubs.time_series.async_publish(msg).await {
-                log.warn(&format!("publishing time_series failed: {e:?}"));
-            }
-            *last = Some(Instant::now());
-            log.info(&format!(
-                "parameter revision {}: time series of {} samples over {} s at V = {} m/s (simulated in {computed:.3} s, published after {:.3} s)",
-                job.revision,
-                ts.samples.len(),
-                ts.duration,
-                ts.speed,
-                t0.elapsed().as_secs_f64()
-            ));
-        }
-    }
-}
-
-async fn pace_points(
-    mut rx: mpsc::UnboundedReceiver<BranchPoint>,
-    publisher: Publisher<BranchPoint>,
-    bridge: Arc<Bridge>,
-    log: Log,
-) {
-    let mut last: Option<Instant> = None;
-    while let Some(p) = rx.recv().await {
-        if p.parameters_revision != bridge.latest_revision() {
-            continue;
-        }
-        pace(last, POINT_INTERVAL).await;
-        if let Err(e) = publisher.async_publish(p).await {
-            log.warn(&format!("publishing branch_point failed: {e:?}"));
-        }
-        last = Some(Instant::now());
     }
 }
 
@@ -597,6 +371,7 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
             ),
             parameters_revision: rev,
             orbits: orbits.iter().map(messages::Orbit::from).collect(),
+            latest_revision: rev,
         },
     }
 }
@@ -660,6 +435,7 @@ const REQUEST_QUEUE: usize = 1024;
 async fn serve_orbits(
     server: Server<GetOrbitRequest, GetOrbitResponse>,
     current: Shared,
+    bridge: Arc<Bridge>,
     log: Log,
 ) {
     let server = Arc::new(server);
@@ -676,8 +452,8 @@ async fn serve_orbits(
         let Ok(permit) = Arc::clone(&cores).acquire_owned().await else {
             return;
         };
-        let cur = current.read().ok().and_then(|c| c.clone());
-        let (server, log) = (Arc::clone(&server), log.clone());
+        let cur = current.read().unwrap_or_else(|p| p.into_inner()).clone();
+        let (server, log, bridge) = (Arc::clone(&server), log.clone(), Arc::clone(&bridge));
         tokio::spawn(async move {
             let _permit = permit;
             let speed = req.speed;
@@ -685,6 +461,7 @@ async fn serve_orbits(
             let resp = tokio::task::spawn_blocking(move || answer(cur.as_deref(), &req))
                 .await
                 .unwrap_or_else(|e| GetOrbitResponse::failure(rev, format!("internal error: {e}")));
+            let resp = super::revisions::mark_pending(resp, bridge.latest_revision());
             if !resp.success {
                 log.info(&format!(
                     "get_orbit at {speed} m/s refused: {}",

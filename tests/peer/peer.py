@@ -32,6 +32,11 @@ event (discovery, a sample, a response), never a fixed sleep.
                           set NAME:=V1 (a long sweep), set V2 as soon as the first ~/branch_point
                           of V1 arrives (mid-sweep), set V3 as soon as V2's ~/branch arrives (its
                           continuation running); every latched message and point seen, in order
+  revision NODE NAME VALUE [--orbit N@SPEED]
+                          wait until the current revision is complete on ~/hopf_point, set
+                          NAME:=VALUE (and at once call ~/get_orbit), then record every latched
+                          message (topic, revision, status, arrival time) until ~/hopf_point of
+                          the new revision says no result is pending
 NODE is the fully qualified node name, e.g. /hopf_wheelset or /rig/front. --name NAME names the
 peer's own node (default peer_<subcommand>).
 """
@@ -211,7 +216,8 @@ def cmd_set(node, a):
         logger = a.node.lstrip('/').replace('/', '.')
         spin_until(node, lambda: any(l.name == logger and 'refused' in l.msg for l in logs),
                    a.timeout, f'the refusal on /rosout from logger {logger}')
-    out['rosout'] = [{'name': l.name, 'level': l.level, 'msg': l.msg} for l in logs]
+    out['rosout'] = [{'name': l.name, 'level': l.level, 'msg': l.msg, 'file': l.file,
+                      'line': l.line} for l in logs]
     got = []
     node.create_subscription(Branch, f'{a.node}/branch', got.append, LATCHED)
     if a.wait_revision is not None:
@@ -499,6 +505,66 @@ def cmd_atomic(node, a):
                        for n, v in zip(names, got.values)}}
 
 
+def statuses(h):
+    return {k: {'state': int(getattr(h, k).state), 'reason': getattr(h, k).reason}
+            for k in ('branch_status', 'continued_branch_status', 'time_series_status')}
+
+
+def complete(h):
+    return all(v['state'] != 0 for v in statuses(h).values())
+
+
+def cmd_revision(node, a):
+    seen, last = [], {}
+    def keep(topic):
+        def cb(m):
+            t = time.monotonic()
+            rev = revision_of(topic, m)
+            ev = {'topic': topic, 'revision': rev, 't': t}
+            if topic == 'hopf_point':
+                ev['statuses'] = statuses(m)
+            else:
+                ev['status'] = {'state': int(m.status.state), 'reason': m.status.reason}
+                ev['count'] = len(m.samples if topic == 'time_series' else m.points)
+            seen.append(ev)
+            last[topic] = m
+        return cb
+    for topic, ty in LATCHED_TOPICS:
+        node.create_subscription(ty, f'{a.node}/{topic}', keep(topic), LATCHED)
+    spin_until(node, lambda: 'hopf_point' in last and complete(last['hopf_point']), a.timeout,
+               'a complete current revision on hopf_point')
+    base = last['hopf_point'].parameters_revision
+    orbit_cli = None
+    if a.orbit:
+        orbit_cli = node.create_client(GetOrbit, f'{a.node}/get_orbit')
+        call(node, orbit_cli, orbit_request(a.orbit), a.timeout, 'get_orbit (warm-up)')
+    key = f'{a.node}/set_parameters'
+    _clients[key] = node.create_client(SetParameters, key)
+    if not _clients[key].wait_for_service(timeout_sec=a.timeout):
+        raise TimeoutError(f'{key} not available')
+    seen.clear()
+    t_sent = time.monotonic()
+    results, dt = set_params(node, a.node, [(a.name, a.value)], a.timeout)
+    t_set = time.monotonic()
+    out = {'base': base, 'results': results, 't_sent': t_sent, 't_set': t_set}
+    if orbit_cli is not None:
+        resp, odt = call(node, orbit_cli, orbit_request(a.orbit), a.timeout, 'get_orbit')
+        out['orbit'] = to_py(resp)
+        out['orbit']['round_trip'] = odt
+    spin_until(node, lambda: last['hopf_point'].parameters_revision > base
+               and complete(last['hopf_point']), a.timeout,
+               f'hopf_point of revision {base + 1} with no result pending')
+    t = time.monotonic()
+    while time.monotonic() - t < 0.3:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    out['events'] = seen
+    out['latest'] = {k: to_py(m) for k, m in last.items()}
+    if orbit_cli is not None:
+        resp, _ = call(node, orbit_cli, orbit_request(a.orbit), a.timeout, 'get_orbit (after)')
+        out['orbit_after'] = to_py(resp)
+    return out
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument('--timeout', type=float, default=30.0)
@@ -528,6 +594,8 @@ def main():
     s = sub.add_parser('supersede'); s.add_argument('node'); s.add_argument('name')
     s.add_argument('v1'); s.add_argument('v2'); s.add_argument('v3')
     s.add_argument('--linger', type=float, default=1.0)
+    s = sub.add_parser('revision'); s.add_argument('node'); s.add_argument('name')
+    s.add_argument('value'); s.add_argument('--orbit')
     p.add_argument('--name')
     a = p.parse_args()
     rclpy.init()

@@ -1,0 +1,344 @@
+//! The computation worker: for each accepted parameter set it publishes every latched result as
+//! soon as that result is computed, each marked with its revision and whether it is valid.
+//!
+//! Order, per revision (each step on a blocking thread, never on the DDS spinner):
+//! 1. the Hopf point (microseconds to milliseconds) → `~/hopf_point`, with the three other
+//!    results PENDING;
+//! 2. Weber's branch (streamed point by point on `~/branch_point`) → `~/branch`;
+//! 3. the branch continued past Weber's range → `~/continued_branch`, and it becomes
+//!    `~/get_orbit`'s source;
+//! 4. the simulated time series → `~/time_series`.
+//!
+//! After steps 2–4 `~/hopf_point` is published again with that result's status, so the latched
+//! `~/hopf_point` always says which results of its revision are valid. A step that fails
+//! publishes its topic as FAILED for the revision (the reason, no numbers), so a subscriber
+//! never takes the previous revision's numbers for the current ones; the steps after it still
+//! run. A result whose parameter set was superseded while it was computed is dropped and the
+//! rest of that revision is skipped: nothing stale is published after a newer revision.
+
+use super::messages::{self, BranchPoint, Header, HopfPoint, ParamsId, ResultStatus};
+use super::node::{Current, Log, Shared, LATCHED_INTERVAL, POINT_INTERVAL};
+use super::params::{Bridge, Job};
+use crate::{continuation, hopf, simulate, weber};
+use ros2_client::Publisher;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::sync::{mpsc, watch};
+
+/// The four latched publishers.
+pub struct Publishers {
+    /// `~/hopf_point`
+    pub hopf: Publisher<messages::HopfPoint>,
+    /// `~/branch`
+    pub branch: Publisher<messages::Branch>,
+    /// `~/time_series`
+    pub time_series: Publisher<messages::TimeSeries>,
+    /// `~/continued_branch`
+    pub continued: Publisher<messages::ContinuedBranch>,
+}
+
+/// One latched topic's publisher with its pacing (at most one message per
+/// [`LATCHED_INTERVAL`]: a flooded reliable writer can stall an rclpy reader).
+struct Paced<'a, T: ros2_client::Message + std::fmt::Debug> {
+    publisher: &'a Publisher<T>,
+    last: Option<Instant>,
+    what: &'static str,
+}
+
+impl<T: ros2_client::Message + std::fmt::Debug> Paced<'_, T> {
+    /// Publishes `msg` unless `job` was superseded meanwhile (also while waiting for the pace).
+    async fn publish(&mut self, msg: T, job: &Job, bridge: &Bridge, log: &Log) -> bool {
+        pace(self.last, LATCHED_INTERVAL).await;
+        if bridge.latest_revision() != job.revision {
+            return false;
+        }
+        if let Err(e) = self.publisher.async_publish(msg).await {
+            log.warn(&format!("publishing {} failed: {e:?}", self.what));
+        }
+        self.last = Some(Instant::now());
+        true
+    }
+}
+
+/// Sleeps until `interval` has passed since `last`.
+pub async fn pace(last: Option<Instant>, interval: Duration) {
+    if let Some(t) = last {
+        let el = t.elapsed();
+        if el < interval {
+            tokio::time::sleep(interval - el).await;
+        }
+    }
+}
+
+/// Runs a computation on a blocking thread; a panic becomes an error naming `what`.
+async fn blocking<R: Send + 'static>(
+    what: &str,
+    f: impl FnOnce() -> Result<R, String> + Send + 'static,
+) -> Result<R, String> {
+    tokio::task::spawn_blocking(f)
+        .await
+        .unwrap_or_else(|e| Err(format!("{what} panicked: {e}")))
+}
+
+/// The worker task: computes and publishes each accepted parameter set (the newest first, see
+/// [`Bridge`]) until the job channel closes.
+pub async fn worker(
+    mut jobs: watch::Receiver<Job>,
+    bridge: Arc<Bridge>,
+    pubs: Publishers,
+    points: mpsc::UnboundedSender<BranchPoint>,
+    current: Shared,
+    log: Log,
+) {
+    let mut out = Outlets {
+        hopf: Paced {
+            publisher: &pubs.hopf,
+            last: None,
+            what: "hopf_point",
+        },
+        branch: Paced {
+            publisher: &pubs.branch,
+            last: None,
+            what: "branch",
+        },
+        continued: Paced {
+            publisher: &pubs.continued,
+            last: None,
+            what: "continued_branch",
+        },
+        time_series: Paced {
+            publisher: &pubs.time_series,
+            last: None,
+            what: "time_series",
+        },
+    };
+    loop {
+        let job = *jobs.borrow_and_update();
+        compute(job, &bridge, &mut out, &points, &current, &log).await;
+        if jobs.changed().await.is_err() {
+            return;
+        }
+    }
+}
+
+struct Outlets<'a> {
+    hopf: Paced<'a, messages::HopfPoint>,
+    branch: Paced<'a, messages::Branch>,
+    continued: Paced<'a, messages::ContinuedBranch>,
+    time_series: Paced<'a, messages::TimeSeries>,
+}
+
+/// One revision, steps 1–4 of the module documentation.
+async fn compute(
+    job: Job,
+    bridge: &Arc<Bridge>,
+    out: &mut Outlets<'_>,
+    points: &mpsc::UnboundedSender<BranchPoint>,
+    current: &Shared,
+    log: &Log,
+) {
+    let superseded = |b: &Bridge| b.latest_revision() != job.revision;
+    let id = ParamsId {
+        revision: job.revision,
+        hash: messages::parameters_hash(&job.config),
+    };
+    let t0 = Instant::now();
+    let cfg = job.config;
+    // 1. the Hopf point (the parameter bridge accepted this set only with one)
+    let h = match blocking("the Hopf point", move || {
+        hopf::analyse(&cfg.wheelset).map_err(|e| e.to_string())
+    })
+    .await
+    {
+        Ok(h) => h,
+        Err(e) => {
+            log.error(&format!(
+                "parameter revision {}: no Hopf point: {e}; nothing published for it",
+                job.revision
+            ));
+            return;
+        }
+    };
+    let mut hopf_msg = HopfPoint::new(Header::now(), id, &job.config, &h);
+    if !out.hopf.publish(hopf_msg.clone(), &job, bridge, log).await {
+        return;
+    }
+    log.info(&format!(
+        "parameter revision {} (hash {:016x}): V0 = {:.6} m/s, hopf_point published {:.3} s after the set was taken",
+        job.revision,
+        id.hash,
+        h.critical_speed,
+        t0.elapsed().as_secs_f64()
+    ));
+
+    // 2. Weber's branch
+    let t = Instant::now();
+    let (b, tx, hp) = (Arc::clone(bridge), points.clone(), h.clone());
+    let branch = blocking("the branch computation", move || {
+        let mut index = 0usize;
+        // a newer parameter set cancels the sweep between two iterations of (44)
+        let cancelled = || b.latest_revision() != job.revision;
+        weber::sweep_until(
+            &cfg.wheelset,
+            &hp,
+            &cfg.branch,
+            |p| {
+                if !cancelled() {
+                    let _ = tx.send(BranchPoint::new(Header::now(), job.revision, index, p));
+                }
+                index += 1;
+            },
+            &cancelled,
+        )
+    })
+    .await;
+    let secs = t.elapsed().as_secs_f64();
+    if superseded(bridge) {
+        log.info(&format!(
+            "parameter revision {} superseded while computing: cancelled after {} of {} orbits ({secs:.3} s), nothing more published for it",
+            job.revision,
+            branch.as_ref().map_or(0, |b| b.points.len()),
+            job.config.branch.epsilon_points
+        ));
+        return;
+    }
+    let msg = match &branch {
+        Ok(b) => {
+            log.info(&format!(
+                "parameter revision {}: {} branch points up to V = {:.4} m/s in {secs:.3} s{}",
+                job.revision,
+                b.points.len(),
+                b.points.last().map_or(f64::NAN, |p| p.speed),
+                b.stopped
+                    .as_ref()
+                    .map(|s| format!("; {s}"))
+                    .unwrap_or_default()
+            ));
+            hopf_msg.branch_status = ResultStatus::valid();
+            let mut m = messages::Branch::new(id, &job.config, b, secs);
+            m.hopf = hopf_msg.clone();
+            m
+        }
+        Err(e) => {
+            log.error(&format!(
+                "parameter revision {}: branch computation failed: {e}; ~/branch published as failed",
+                job.revision
+            ));
+            hopf_msg.branch_status = ResultStatus::failed(e.as_str());
+            messages::Branch::failed(hopf_msg.clone(), e, secs)
+        }
+    };
+    if !out.branch.publish(msg, &job, bridge, log).await
+        || !out.hopf.publish(hopf_msg.clone(), &job, bridge, log).await
+    {
+        return;
+    }
+
+    // 3. the continued branch, then ~/get_orbit's source
+    let t = Instant::now();
+    let (b, hp) = (Arc::clone(bridge), h.clone());
+    let continued = blocking("the continuation", move || {
+        let cancelled = || b.latest_revision() != job.revision;
+        continuation::continued_branch_until(&cfg, &hp, |_| {}, &cancelled)
+    })
+    .await;
+    let secs = t.elapsed().as_secs_f64();
+    if superseded(bridge) {
+        return;
+    }
+    let msg = match &continued {
+        Ok(c) => {
+            log.info(&format!(
+                "parameter revision {}: continued branch: {} orbits, {:.4} to {:.4} m/s, {} special points, ended by {:?}, in {secs:.3} s",
+                job.revision,
+                c.points.len(),
+                c.points.iter().map(|p| p.speed).fold(f64::INFINITY, f64::min),
+                c.points.iter().map(|p| p.speed).fold(0.0, f64::max),
+                c.special_points.len(),
+                c.end,
+            ));
+            hopf_msg.continued_branch_status = ResultStatus::valid();
+            let mut m = messages::ContinuedBranch::new(id, &job.config, c, secs);
+            m.hopf = hopf_msg.clone();
+            m
+        }
+        Err(e) => {
+            log.error(&format!(
+                "parameter revision {}: continuation failed: {e}; ~/continued_branch published as failed, get_orbit will refuse",
+                job.revision
+            ));
+            hopf_msg.continued_branch_status = ResultStatus::failed(e.as_str());
+            messages::ContinuedBranch::failed(hopf_msg.clone(), e, secs)
+        }
+    };
+    // get_orbit answers from this revision from now on (a failure included: it then refuses
+    // with the reason instead of answering from an older set)
+    *current.write().unwrap_or_else(|p| p.into_inner()) =
+        Some(Arc::new(Current { job, continued }));
+    if !out.continued.publish(msg, &job, bridge, log).await
+        || !out.hopf.publish(hopf_msg.clone(), &job, bridge, log).await
+    {
+        return;
+    }
+
+    // 4. the time series
+    let t = Instant::now();
+    let b = Arc::clone(bridge);
+    let sim = blocking("the simulation", move || {
+        simulate::simulate_until(&cfg, &|| b.latest_revision() != job.revision)
+    })
+    .await;
+    if superseded(bridge) {
+        return;
+    }
+    let computed = t.elapsed().as_secs_f64();
+    let msg = match &sim {
+        Ok(ts) => {
+            hopf_msg.time_series_status = ResultStatus::valid();
+            messages::TimeSeries::new(job.revision, ts, h.critical_speed)
+        }
+        Err(e) => {
+            log.error(&format!(
+                "parameter revision {}: simulation failed: {e}; ~/time_series published as failed",
+                job.revision
+            ));
+            hopf_msg.time_series_status = ResultStatus::failed(e.as_str());
+            messages::TimeSeries::failed(job.revision, &job.config, h.critical_speed, e)
+        }
+    };
+    if !out.time_series.publish(msg, &job, bridge, log).await {
+        return;
+    }
+    if let Ok(ts) = &sim {
+        log.info(&format!(
+            "parameter revision {}: time series of {} samples over {} s at V = {} m/s (simulated in {computed:.3} s, published after {:.3} s)",
+            job.revision,
+            ts.samples.len(),
+            ts.duration,
+            ts.speed,
+            t.elapsed().as_secs_f64()
+        ));
+    }
+    out.hopf.publish(hopf_msg, &job, bridge, log).await;
+}
+
+/// Publishes `~/branch_point` samples as the sweep finds them, at most one per
+/// [`POINT_INTERVAL`], dropping points of superseded computations.
+pub async fn pace_points(
+    mut rx: mpsc::UnboundedReceiver<BranchPoint>,
+    publisher: Publisher<BranchPoint>,
+    bridge: Arc<Bridge>,
+    log: Log,
+) {
+    let mut last: Option<Instant> = None;
+    while let Some(p) = rx.recv().await {
+        if p.parameters_revision != bridge.latest_revision() {
+            continue;
+        }
+        pace(last, POINT_INTERVAL).await;
+        if let Err(e) = publisher.async_publish(p).await {
+            log.warn(&format!("publishing branch_point failed: {e:?}"));
+        }
+        last = Some(Instant::now());
+    }
+}
