@@ -146,5 +146,96 @@ print(json.dumps(out))
             "{spec}: fields in Python vs the interface file"
         );
     }
+    // the RIHS01 type hashes the node announces equal those rosidl computed for this build
+    let checked = check_type_hashes(&share);
+    assert!(checked >= 12, "only {checked} type hashes checked");
     std::fs::remove_dir_all(&ws).unwrap();
+}
+
+/// Compares every `type_hashes` entry of the `*.json` files rosidl wrote under `share` (msg/ and
+/// srv/: the package's own types and the types they reference) with
+/// `hopf_wheelset::ros::type_hash::rihs01`; returns how many distinct types were compared.
+fn check_type_hashes(share: &Path) -> usize {
+    let mut seen = std::collections::BTreeMap::new();
+    for sub in ["msg", "srv"] {
+        let dir = share.join(sub);
+        let Ok(rd) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for e in rd {
+            let path = e.unwrap().path();
+            if path.extension().and_then(|x| x.to_str()) != Some("json") {
+                continue;
+            }
+            let json: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+            for h in json["type_hashes"].as_array().unwrap() {
+                let name = h["type_name"].as_str().unwrap().to_string();
+                let want = h["hash_string"].as_str().unwrap().to_string();
+                let got = hopf_wheelset::ros::type_hash::rihs01(&name)
+                    .unwrap_or_else(|e| panic!("{name}: {e}"));
+                assert_eq!(got, want, "{name} (from {})", path.display());
+                seen.insert(name, want);
+            }
+        }
+    }
+    for t in [
+        "HopfPoint",
+        "Branch",
+        "ContinuedBranch",
+        "TimeSeries",
+        "BranchPoint",
+    ] {
+        assert!(
+            seen.contains_key(&format!("hopf_wheelset_msgs/msg/{t}")),
+            "no hash of {t} in {}",
+            share.display()
+        );
+    }
+    assert!(seen.contains_key("hopf_wheelset_msgs/srv/GetOrbit"));
+    seen.len()
+}
+
+#[test]
+fn type_hashes_equal_rosidls_for_the_peer_build_of_msg() {
+    // the same rosidl generators, run by scripts/setup-peer.sh with plain CMake (seconds, where
+    // the colcon test above takes minutes)
+    let share = common::root().join(".peer/install/share/hopf_wheelset_msgs");
+    if !share.exists() {
+        let why = format!("{} missing: run scripts/setup-peer.sh", share.display());
+        if std::env::var("CI").as_deref() == Ok("true") {
+            panic!("{why}");
+        }
+        common::loud(&format!("SKIPPED type hashes: {why}"));
+        return;
+    }
+    let n = check_type_hashes(&share);
+    assert!(n >= 12, "only {n} type hashes checked");
+}
+
+#[test]
+fn standard_type_hashes_are_jazzys() {
+    let venv = common::root().join(".peer/venv");
+    if !venv.join("share/rcl_interfaces").exists() {
+        let why = "the Jazzy wheels (.peer/venv) are missing: run scripts/setup-peer.sh";
+        if std::env::var("CI").as_deref() == Ok("true") {
+            panic!("{why}");
+        }
+        common::loud(&format!("SKIPPED standard type hashes: {why}"));
+        return;
+    }
+    for (name, hash) in hopf_wheelset::ros::type_hash::STANDARD {
+        let (pkg, rest) = name.split_once('/').unwrap();
+        let path = venv.join("share").join(pkg).join(format!("{rest}.json"));
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display())),
+        )
+        .unwrap();
+        assert_eq!(json["type_hashes"][0]["type_name"].as_str(), Some(*name));
+        assert_eq!(
+            json["type_hashes"][0]["hash_string"].as_str(),
+            Some(*hash),
+            "{name}"
+        );
+    }
 }

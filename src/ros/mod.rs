@@ -7,7 +7,8 @@
 //! - [`param_services`]: the six `rcl_interfaces` parameter services, served by the node;
 //! - [`node`]: publishers and the services;
 //! - [`results`]: the computation worker, publishing each result as it comes, with its status;
-//! - [`revisions`]: answers from an older parameter revision say so.
+//! - [`revisions`]: answers from an older parameter revision say so;
+//! - [`type_hash`]: RIHS01 type hashes of the interfaces, as rosidl computes them.
 
 pub mod args;
 pub mod messages;
@@ -16,5 +17,6 @@ pub mod param_services;
 pub mod params;
 pub mod results;
 pub mod revisions;
+pub mod type_hash;
 
 pub use node::run_node;
