@@ -1,9 +1,14 @@
-//! `msg/` is a ROS 2 interface package that `colcon build` accepts, as a user builds it
-//! (docs/ros.md, "Build the messages"): colcon from PyPI (`scripts/setup-peer.sh` installs it
-//! into `.peer/venv`) against the Jazzy wheels, in a fresh workspace with `msg/` linked into
-//! `src/`. The generated Python package is then imported through colcon's own
-//! `install/setup.bash`, and every message and service has exactly the fields of its `.msg` /
-//! `.srv` file, in order.
+//! The repository is a colcon workspace's source, as a user builds it (docs/ros.md, "Build and
+//! run with colcon"): colcon from PyPI with colcon-ros-cargo and cargo-ament-build
+//! (`scripts/setup-peer.sh` installs them into `.peer/venv`) against the Jazzy wheels, in a
+//! fresh workspace with the repository linked into `src/` as `hopf_wheelset` (the node package:
+//! `package.xml` at the top, build type `ament_cargo`) and `msg/` as `hopf_wheelset_msgs` (the
+//! interface package). Checked: both build; through colcon's own `install/setup.bash` every
+//! message and service imports in Python with exactly the fields of its file, in order; the
+//! node's executable is where `ros2 run` looks (`lib/hopf_wheelset/`), with the ament index
+//! marker and the parameter files under `share/hopf_wheelset/`; started as `ros2 run` starts it,
+//! it answers the rclpy peer (in the loopback-only namespace) with the CLI's numbers; the type
+//! hashes rosidl computed equal the node's.
 
 mod common;
 
@@ -21,7 +26,7 @@ fn fields(text: &str) -> Vec<String> {
 }
 
 #[test]
-fn colcon_builds_the_interface_package_and_python_sees_every_field() {
+fn colcon_builds_the_interface_and_node_packages_and_ros2_run_starts_the_node() {
     let root = common::root();
     let venv = root.join(".peer/venv");
     if !venv.join("bin/colcon").exists() {
@@ -35,11 +40,19 @@ fn colcon_builds_the_interface_package_and_python_sees_every_field() {
         common::loud(&format!("SKIPPED colcon build test: {why}"));
         return;
     }
-    // a fresh workspace, as in docs/ros.md: src/hopf_wheelset_msgs -> msg/
+    // a fresh workspace, as in docs/ros.md: src/hopf_wheelset -> the repository,
+    // src/hopf_wheelset_msgs -> msg/
     let ws = root.join(format!("target/colcon-ws-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&ws);
     std::fs::create_dir_all(ws.join("src")).unwrap();
+    std::os::unix::fs::symlink(&root, ws.join("src/hopf_wheelset")).unwrap();
     std::os::unix::fs::symlink(root.join("msg"), ws.join("src/hopf_wheelset_msgs")).unwrap();
+    // The node package's cargo target directory is colcon's build/hopf_wheelset; linked to this
+    // repository's target/, cargo finds the release build these tests run from up to date
+    // instead of compiling everything again (5-7 min on 2 cores: what a user's first
+    // `colcon build` takes). What colcon and cargo-ament-build do with it is unchanged.
+    std::fs::create_dir_all(ws.join("build")).unwrap();
+    std::os::unix::fs::symlink(root.join("target"), ws.join("build/hopf_wheelset")).unwrap();
     let path = format!(
         "{}:{}",
         venv.join("bin").display(),
@@ -49,8 +62,8 @@ fn colcon_builds_the_interface_package_and_python_sees_every_field() {
     let out = Command::new(venv.join("bin/colcon"))
         .args([
             "build",
-            "--packages-select",
-            "hopf_wheelset_msgs",
+            "--cargo-args",
+            "--release",
             "--event-handlers",
             "console_direct-",
         ])
@@ -58,6 +71,8 @@ fn colcon_builds_the_interface_package_and_python_sees_every_field() {
         .env("PATH", &path)
         .env("AMENT_PREFIX_PATH", &venv)
         .env("CMAKE_PREFIX_PATH", &venv)
+        // the tests run without network (inside the namespace): the crates are in the cache
+        .env("CARGO_NET_OFFLINE", "true")
         .env_remove("PYTHONPATH")
         .env_remove("COLCON_PREFIX_PATH")
         .output()
@@ -68,7 +83,7 @@ fn colcon_builds_the_interface_package_and_python_sees_every_field() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(out.status.success(), "colcon build failed:\n{log}");
-    assert!(log.contains("1 package finished"), "{log}");
+    assert!(log.contains("2 packages finished"), "{log}");
     let share = ws.join("install/hopf_wheelset_msgs/share/hopf_wheelset_msgs");
     // every interface, from the source package
     let mut want: Vec<(String, Vec<String>)> = Vec::new();
@@ -149,7 +164,82 @@ print(json.dumps(out))
     // the RIHS01 type hashes the node announces equal those rosidl computed for this build
     let checked = check_type_hashes(&share);
     assert!(checked >= 12, "only {checked} type hashes checked");
+    check_node_package(&ws, &root, &path);
     std::fs::remove_dir_all(&ws).unwrap();
+}
+
+/// The node package as installed by colcon: found and started the way `ros2 run hopf_wheelset
+/// hopf-wheelset node` finds and starts it, it answers the rclpy peer.
+fn check_node_package(ws: &Path, root: &Path, path: &str) {
+    let pkg = ws.join("install/hopf_wheelset");
+    let share = pkg.join("share/hopf_wheelset");
+    assert!(
+        pkg.join("share/ament_index/resource_index/packages/hopf_wheelset")
+            .is_file(),
+        "no ament index marker"
+    );
+    assert!(share.join("package.xml").is_file());
+    for e in std::fs::read_dir(root.join("params")).unwrap() {
+        let f = e.unwrap().path();
+        let installed = share.join("params").join(f.file_name().unwrap());
+        assert_eq!(
+            std::fs::read(&installed).unwrap_or_else(|e| panic!("{}: {e}", installed.display())),
+            std::fs::read(&f).unwrap(),
+            "{}",
+            installed.display()
+        );
+    }
+    // what ros2run's get_executable_path does: the package's prefix from the ament index
+    // (AMENT_PREFIX_PATH, set by install/setup.bash), then an executable in lib/<package>/
+    // (ros2cli has no PyPI wheels, so the `ros2` command itself is not here)
+    let lookup = r#"
+import os, sys
+from ament_index_python.packages import get_package_prefix
+pkg, exe = sys.argv[1:]
+path = os.path.join(get_package_prefix(pkg), 'lib', pkg, exe)
+assert os.path.isfile(path) and os.access(path, os.X_OK), path
+print(path)
+"#;
+    let out = Command::new("bash")
+        .arg("-c")
+        .arg(". install/setup.bash && exec python -c \"$0\" hopf_wheelset hopf-wheelset")
+        .arg(lookup)
+        .current_dir(ws)
+        .env("PATH", path)
+        .env_remove("AMENT_PREFIX_PATH")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "ros2 run's lookup of hopf_wheelset/hopf-wheelset failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let exe = String::from_utf8(out.stdout).unwrap().trim().to_string();
+    assert_eq!(
+        Path::new(&exe),
+        pkg.join("lib/hopf_wheelset/hopf-wheelset"),
+        "the executable ros2 run finds"
+    );
+    if !common::ready("colcon_node") {
+        return;
+    }
+    // started as `ros2 run hopf_wheelset hopf-wheelset node --ros-args --params-file ...`
+    // does: the installed executable with the installed parameter file
+    let mut cmd = Command::new(&exe);
+    cmd.args(["node", "--ros-args", "--params-file"])
+        .arg(share.join("params/hopf_wheelset.yaml"))
+        .args(["-p", "epsilon_points:=6"]);
+    let node = common::NodeProc::spawn(cmd, 54);
+    node.wait_log("parameter revision 0: time series");
+    let got = common::peer(&node, &["latched", "/hopf_wheelset"]);
+    let want = common::cli("branch", &[("epsilon_points", "6")]);
+    common::assert_same("hopf_point", &want["hopf"], &got["hopf_point"], &[]);
+    common::assert_same(
+        "branch.points",
+        &want["points"],
+        &got["branch"]["points"],
+        &[],
+    );
 }
 
 /// Compares every `type_hashes` entry of the `*.json` files rosidl wrote under `share` (msg/ and

@@ -82,10 +82,14 @@ pub struct NodeProc {
 
 impl NodeProc {
     pub fn start(domain: u16, ros_args: &[&str]) -> Self {
-        let mut child = Command::new(BIN)
-            .arg("node")
-            .arg("--ros-args")
-            .args(ros_args)
+        let mut cmd = Command::new(BIN);
+        cmd.arg("node").arg("--ros-args").args(ros_args);
+        Self::spawn(cmd, domain)
+    }
+
+    /// Starts `cmd` (a node, however it is launched) on `ROS_DOMAIN_ID` `domain`.
+    pub fn spawn(mut cmd: Command, domain: u16) -> Self {
+        let mut child = cmd
             .env("ROS_DOMAIN_ID", domain.to_string())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
