@@ -28,7 +28,7 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Run the ROS 2 node: `node [--ros-args -p NAME:=VALUE --params-file FILE -r __node:=NAME -r __ns:=/NS]`.
+    /// Run the ROS 2 node: `node [--allow-duplicate-name] [--ros-args -p NAME:=VALUE --params-file FILE -r __node:=NAME -r __ns:=/NS]` (it refuses to start if a node of its name is on the graph, unless `--allow-duplicate-name`).
     #[cfg(feature = "ros")]
     Node {
         /// `--ros-args …`, as for any ROS 2 node.

@@ -796,3 +796,97 @@ fn u(v: &Value) -> u64 {
     v.as_u64()
         .unwrap_or_else(|| panic!("not an unsigned integer: {v}"))
 }
+
+/// Waits (bounded) for `node` to exit; its exit status, or `None` if it is still running.
+fn exit_within(
+    node: &mut NodeProc,
+    limit: std::time::Duration,
+) -> Option<std::process::ExitStatus> {
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < limit {
+        if let Some(s) = node.child.try_wait().unwrap() {
+            return Some(s);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    None
+}
+
+fn first_running(n: &NodeProc) -> bool {
+    std::fs::metadata(format!("/proc/{}", n.child.id())).is_ok() && !n.log().contains("ERROR")
+}
+
+#[test]
+fn a_second_node_of_the_same_name_refuses_to_start_naming_it() {
+    if !ready("duplicate_name") {
+        return;
+    }
+    use std::process::{Command, Stdio};
+    let domain = 53;
+    // an rclpy node named /hopf_wheelset (Fast DDS) is on the graph
+    let mut namesake = Command::new("bash")
+        .arg("-c")
+        .arg(r#". "$0" && exec python "$@""#)
+        .arg(root().join(".peer/env.sh"))
+        .arg(root().join("tests/peer/peer.py"))
+        .args(["--timeout", "120", "--name", "hopf_wheelset", "namesake"])
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    std::io::BufRead::read_line(
+        &mut std::io::BufReader::new(namesake.stdout.take().unwrap()),
+        &mut line,
+    )
+    .unwrap();
+    assert!(line.contains("up"), "{line}");
+    let t0 = std::time::Instant::now();
+    let mut node = NodeProc::start(domain, &[]);
+    let status = exit_within(&mut node, TIMEOUT);
+    let _ = namesake.kill();
+    let _ = namesake.wait();
+    let status =
+        status.unwrap_or_else(|| panic!("still running beside its namesake:\n{}", node.log()));
+    assert!(!status.success(), "exit status {status}");
+    let log = node.log();
+    assert!(
+        log.contains("a node named /hopf_wheelset is already on the graph")
+            && log.contains("--allow-duplicate-name"),
+        "{log}"
+    );
+    loud(&format!(
+        "MEASURED duplicate name: an rclpy namesake found, exit {:.2} s after start (window {:?})",
+        t0.elapsed().as_secs_f64(),
+        hopf_wheelset::ros::duplicate::WINDOW
+    ));
+
+    // one of ours (RustDDS) running: a second one of its name refuses too, another name starts
+    let first = NodeProc::start(domain, &[]);
+    first.wait_log("no other node named /hopf_wheelset on the graph");
+    let mut second = NodeProc::start(domain, &[]);
+    let status = exit_within(&mut second, TIMEOUT).expect("the second node kept running");
+    assert!(!status.success());
+    assert!(
+        second
+            .log()
+            .contains("a node named /hopf_wheelset is already on the graph"),
+        "{}",
+        second.log()
+    );
+    let other = NodeProc::start(domain, &["-r", "__node:=rear"]);
+    other.wait_log("serving /rear/get_orbit");
+    // ... and the flag allows it
+    let mut cmd = Command::new(BIN);
+    cmd.args(["node", "--allow-duplicate-name", "--ros-args"]);
+    let mut allowed = NodeProc::spawn(cmd, domain);
+    allowed.wait_log("running anyway");
+    assert!(exit_within(&mut allowed, std::time::Duration::from_millis(500)).is_none());
+    // the first node, up before the others, keeps running
+    assert!(first_running(&first), "{}", first.log());
+    // the graph still works: the differently named node answers
+    let got = peer(&first, &["orbit", "/rear", "0@3.4"]);
+    assert_eq!(got["responses"][0]["success"], Value::Bool(true), "{got}");
+}

@@ -2,6 +2,7 @@
 //! ROS 2 graph. Everything ROS lives here; the core never depends on it.
 //!
 //! - [`args`]: `--ros-args` and `ROS_DOMAIN_ID` (ros2-client parses neither);
+//! - [`duplicate`]: refusing to start beside a node of the same name;
 //! - [`messages`]: serde mirrors of `msg/` (`hopf_wheelset_msgs`);
 //! - [`params`]: the parameter bridge (ROS parameters ↔ [`crate::config::Config`]);
 //! - [`param_services`]: the six `rcl_interfaces` parameter services, served by the node;
@@ -11,6 +12,7 @@
 //! - [`type_hash`]: RIHS01 type hashes of the interfaces, as rosidl computes them.
 
 pub mod args;
+pub mod duplicate;
 pub mod messages;
 pub mod node;
 pub mod param_services;

@@ -20,6 +20,7 @@
 //!   [`receive_requests`]: RustDDS drops samples a reader leaves untaken too long).
 
 use super::args::{self, RosArgs};
+use super::duplicate;
 use super::messages::{self, BranchPoint, GetOrbitRequest, GetOrbitResponse, PACKAGE};
 use super::param_services;
 use super::params::{self, Bridge, Job};
@@ -130,7 +131,8 @@ pub type Shared = Arc<RwLock<Option<Arc<Current>>>>;
 /// `hopf-wheelset node [--ros-args …]`: runs the node until SIGINT/SIGTERM. Errors (bad
 /// arguments, invalid start-up parameters, no DDS) come back before anything is published.
 pub fn run_node(argv: &[String]) -> Result<(), String> {
-    let ros = args::parse(argv).map_err(|e| e.to_string())?;
+    let (argv, allow_duplicate) = duplicate::take_allow_flag(argv);
+    let ros = args::parse(&argv).map_err(|e| e.to_string())?;
     let domain = args::domain_id(std::env::var("ROS_DOMAIN_ID").ok().as_deref())
         .map_err(|e| e.to_string())?;
     let (config, warnings) = args::resolve_config(&ros)?;
@@ -141,7 +143,7 @@ pub fn run_node(argv: &[String]) -> Result<(), String> {
         .enable_all()
         .build()
         .map_err(|e| format!("cannot start the tokio runtime: {e}"))?;
-    let result = rt.block_on(run(ros, domain, config, warnings));
+    let result = rt.block_on(run(ros, domain, config, warnings, allow_duplicate));
     // A computation still running on a blocking thread (only a newer parameter set cancels it) must not
     // hold up the exit after SIGINT/SIGTERM: dropping the runtime would wait for it to finish.
     rt.shutdown_timeout(SHUTDOWN_GRACE);
@@ -168,6 +170,7 @@ async fn run(
     domain: u16,
     config: Config,
     warnings: Vec<String>,
+    allow_duplicate: bool,
 ) -> Result<(), String> {
     let ctx = Context::with_options(ContextOptions::new().domain_id(domain))
         .map_err(|e| format!("cannot create the DDS participant: {e:?}"))?;
@@ -287,11 +290,33 @@ async fn run(
         log.clone(),
     ));
 
-    wait_for_shutdown().await;
-    log.info("shutting down");
+    // a namesake on the graph (found within duplicate::WINDOW) stops this node
+    let fq = node.fully_qualified_name();
+    let namesake = async {
+        match duplicate::watch(&ctx, &fq).await {
+            Err(e) if !allow_duplicate => return e,
+            Err(e) => log.warn(&format!(
+                "{e} ({} given: running anyway)",
+                duplicate::ALLOW_FLAG
+            )),
+            Ok(()) => log.info(&format!(
+                "no other node named {fq} on the graph within {:?} of the start",
+                duplicate::WINDOW
+            )),
+        }
+        std::future::pending::<String>().await
+    };
+    let refused = tokio::select! {
+        _ = wait_for_shutdown() => None,
+        e = namesake => Some(e),
+    };
+    match &refused {
+        Some(e) => log.error(e),
+        None => log.info("shutting down"),
+    }
     node.stop_spinner();
     drop(node);
-    Ok(())
+    refused.map_or(Ok(()), Err)
 }
 
 async fn wait_for_shutdown() {

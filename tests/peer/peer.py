@@ -37,6 +37,7 @@ event (discovery, a sample, a response), never a fixed sleep.
                           NAME:=VALUE (and at once call ~/get_orbit), then record every latched
                           message (topic, revision, status, arrival time) until ~/hopf_point of
                           the new revision says no result is pending
+  namesake --name NAME     an rclpy node NAME on the graph, doing nothing, until killed
 NODE is the fully qualified node name, e.g. /hopf_wheelset or /rig/front. --name NAME names the
 peer's own node (default peer_<subcommand>).
 """
@@ -565,6 +566,12 @@ def cmd_revision(node, a):
     return out
 
 
+def cmd_namesake(node, a):
+    """Just be a node (named by --name) on the graph: print {"event": "up"}, spin until killed."""
+    emit(event='up')
+    spin_until(node, lambda: False, a.timeout, 'being killed')
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument('--timeout', type=float, default=30.0)
@@ -594,6 +601,7 @@ def main():
     s = sub.add_parser('supersede'); s.add_argument('node'); s.add_argument('name')
     s.add_argument('v1'); s.add_argument('v2'); s.add_argument('v3')
     s.add_argument('--linger', type=float, default=1.0)
+    s = sub.add_parser('namesake')
     s = sub.add_parser('revision'); s.add_argument('node'); s.add_argument('name')
     s.add_argument('value'); s.add_argument('--orbit')
     p.add_argument('--name')
