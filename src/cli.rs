@@ -1,11 +1,12 @@
 //! The command-line front end (`hopf-wheelset`): the same computations as the ROS node, offline,
 //! as tables, JSON or CSV. I/O only; every number comes from the numerical core.
 
-use crate::config::{Config, PARAMS};
+use crate::branch::at_speed;
+use crate::config::{BranchMethod, Config, PARAMS};
 use crate::hopf::{self, HopfPoint};
 use crate::params_file::{self, ParamValue};
 use crate::weber::{self, Branch, BranchPoint};
-use crate::{continuation, figures, orbit, plot, simulate};
+use crate::{continuation, figures, plot, simulate};
 use clap::{Args, Parser, Subcommand};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -57,7 +58,7 @@ enum Command {
         #[command(flatten)]
         common: Common,
         /// Forward speed V (m/s).
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         speed: f64,
         /// Samples over one period: 0 (none) or 2 to 100000.
         #[arg(long, default_value_t = 0)]
@@ -131,14 +132,44 @@ struct Common {
 }
 
 /// Builds the configuration from defaults, an optional parameter file and `name=value`
-/// overrides, then validates the whole set.
+/// overrides, then validates the whole set. Notes and warnings go to stderr.
 pub fn load_config(file: Option<&std::path::Path>, sets: &[String]) -> Result<Config, String> {
-    let mut cfg = Config::default();
+    let mut b = params_file::Builder::default();
     if let Some(path) = file {
-        let vals = params_file::load_file(path, "/", NODE_NAME).map_err(|e| e.to_string())?;
+        let shown = path.display().to_string();
+        let source = format!("parameter file {shown}");
+        b.from_file(&shown);
+        let sections = params_file::load_sections(path).map_err(|e| e.to_string())?;
+        let vals = file_section(&shown, sections);
         // a `ros2 param dump` of the node carries `use_sim_time`, which the node skips too
-        for (n, v) in vals.iter().filter(|(n, _)| n != params_file::USE_SIM_TIME) {
-            params_file::apply(&mut cfg, n, v).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut unknown = Vec::new();
+        for (n, v) in &vals {
+            let r = if n == params_file::USE_SIM_TIME {
+                params_file::check_use_sim_time(v)
+            } else {
+                b.apply(n, v, &source)
+            };
+            match r {
+                Err(params_file::ParamsFileError::Unknown(_)) => unknown.push(n.as_str()),
+                other => other.map_err(|e| format!("{source}: {e}"))?,
+            }
+        }
+        match unknown.as_slice() {
+            [] => {}
+            [one] => {
+                return Err(format!(
+                    "{source}: {}",
+                    params_file::ParamsFileError::Unknown(one.to_string())
+                ))
+            }
+            many => {
+                return Err(format!(
+                    "{source}: {} unknown parameters: {} (known: {})",
+                    many.len(),
+                    params_file::summarise(many),
+                    PARAMS.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+                ))
+            }
         }
     }
     for s in sets {
@@ -146,11 +177,45 @@ pub fn load_config(file: Option<&std::path::Path>, sets: &[String]) -> Result<Co
             .split_once(":=")
             .or_else(|| s.split_once('='))
             .ok_or_else(|| format!("-p {s}: expected NAME=VALUE"))?;
-        let val = ParamValue::parse_scalar(v.trim());
-        params_file::apply(&mut cfg, n.trim(), &val).map_err(|e| format!("-p {s}: {e}"))?;
+        let (n, val) = (n.trim(), ParamValue::parse_scalar(v.trim()));
+        let source = format!("-p {s}");
+        if n == params_file::USE_SIM_TIME {
+            params_file::check_use_sim_time(&val).map_err(|e| format!("{source}: {e}"))?;
+            continue;
+        }
+        b.apply(n, &val, &source)
+            .map_err(|e| format!("{source}: {e}"))?;
     }
-    cfg.validate().map_err(|e| e.to_string())?;
-    Ok(cfg)
+    b.finish().map_err(|e| e.to_string())
+}
+
+/// The parameters of a file for the CLI: the sections addressed to `hopf_wheelset` (its name,
+/// `/**`), else the one node section there is (with a note), else none (with a warning naming
+/// the keys found).
+fn file_section(shown: &str, sections: Vec<params_file::Section>) -> Vec<(String, ParamValue)> {
+    let keys: Vec<String> = sections.iter().map(|s| s.key.clone()).collect();
+    let (ours, others): (Vec<_>, Vec<_>) = sections
+        .into_iter()
+        .partition(|s| params_file::key_matches(&s.key, "/", NODE_NAME));
+    if !ours.is_empty() {
+        return ours.into_iter().flat_map(|s| s.params).collect();
+    }
+    match <[_; 1]>::try_from(others) {
+        Ok([one]) => {
+            eprintln!(
+                "note: parameter file {shown}: no section for `{NODE_NAME}` or `/**`; using its one section `{}:`",
+                one.key
+            );
+            one.params
+        }
+        Err(_) => {
+            eprintln!(
+                "warning: parameter file {shown}: no section for `{NODE_NAME}` or `/**`, and more than one other ({}); none used, so the defaults apply",
+                params_file::summarise(&keys)
+            );
+            Vec::new()
+        }
+    }
 }
 
 /// Restores the default SIGPIPE action so that `hopf-wheelset … | head` ends quietly like
@@ -206,21 +271,27 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Branch { common: c, method } => {
             let mut cfg = load_config(c.params.as_deref(), &c.set)?;
             if let Some(m) = method {
-                cfg.branch.branch_method = usize::from(m == "continuation");
+                cfg.branch.branch_method = if m == "continuation" {
+                    BranchMethod::Continuation
+                } else {
+                    BranchMethod::Weber
+                };
             }
             let h = hopf::analyse(&cfg.wheelset).map_err(|e| e.to_string())?;
-            if cfg.branch.branch_method == 1 {
+            if cfg.branch.branch_method == BranchMethod::Continuation {
                 return run_continuation(&cfg, &h, &c);
             }
             let n = cfg.branch.epsilon_points;
             let show = std::io::stderr().is_terminal();
             let mut done = 0usize;
-            let branch = weber::sweep(&cfg.wheelset, &h, &cfg.branch, |pt| {
+            let observer = crate::control::observe(|pt: &BranchPoint| {
                 done += 1;
                 if show {
                     progress(done, n, pt);
                 }
-            })?;
+            });
+            let branch = weber::sweep(&cfg.wheelset, &h, &cfg.branch, observer)
+                .map_err(|e| e.to_string())?;
             if show {
                 eprint!("\r\x1b[2K");
             }
@@ -256,9 +327,10 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             let cfg = load_config(c.params.as_deref(), &c.set)?;
             let h = hopf::analyse(&cfg.wheelset).map_err(|e| e.to_string())?;
-            orbit::check_request(&h, speed, samples)?;
-            let br = continuation::continued_branch(&cfg, &h)?;
-            let orbits = continuation::orbits_at_speed(&cfg, &br, speed, samples)?;
+            at_speed::check_request(&h, speed, samples).map_err(|e| e.to_string())?;
+            let br = continuation::continued_branch(&cfg, &h, ()).map_err(|e| e.to_string())?;
+            let orbits =
+                at_speed::orbits_at_speed(&br, speed, samples).map_err(|e| e.to_string())?;
             if c.json {
                 let v = serde_json::json!({"hopf": &br.hopf, "orbits": &orbits});
                 println!(
@@ -303,7 +375,7 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Command::Simulate(c) => {
             let cfg = load_config(c.params.as_deref(), &c.set)?;
-            let ts = simulate::simulate(&cfg)?;
+            let ts = simulate::simulate(&cfg, ()).map_err(|e| e.to_string())?;
             if c.json {
                 println!(
                     "{}",
@@ -356,7 +428,7 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Params { common, yaml } => {
             let cfg = load_config(common.params.as_deref(), &common.set)?;
             if yaml {
-                print!("{}", params_file::to_ros_yaml(&cfg, NODE_NAME));
+                print!("{}", params_file::to_ros_yaml(&cfg, "/**"));
             } else if common.json {
                 println!(
                     "{}",
@@ -373,15 +445,23 @@ fn run(cli: Cli) -> Result<(), String> {
                     );
                 }
             } else {
-                println!("{:<22} {:>14}  {:<6} meaning", "name", "value", "unit");
+                println!(
+                    "{:<22} {:>14}  {:<6} meaning; rule",
+                    "name", "value", "unit"
+                );
                 for p in PARAMS {
                     println!(
-                        "{:<22} {:>14}  {:<6} {}",
+                        "{:<22} {:>14}  {:<6} {}; {}",
                         p.name,
                         cfg.get(p.name).map(|v| format!("{v}")).unwrap_or_default(),
                         p.unit,
-                        p.description
+                        p.description,
+                        p.rule.describe(p.unit)
                     );
+                }
+                println!("whole-set rules:");
+                for r in crate::config::SET_RULES {
+                    println!("  {}: {}", r.tag(), r.summary());
                 }
             }
             Ok(())
@@ -408,7 +488,7 @@ fn run_cases(files: &[PathBuf], sets: &[String], threads: usize, json: bool) -> 
     let results = crate::parallel::map(&cases, threads, |case| {
         let t = std::time::Instant::now();
         let h = hopf::analyse(&case.config.wheelset).map_err(|e| e.to_string())?;
-        let b = continuation::continued_branch(&case.config, &h)?;
+        let b = continuation::continued_branch(&case.config, &h, ()).map_err(|e| e.to_string())?;
         Ok::<_, String>((b, t.elapsed().as_secs_f64()))
     });
     let wall = start.elapsed().as_secs_f64();
@@ -487,7 +567,7 @@ fn run_cases(files: &[PathBuf], sets: &[String], threads: usize, json: bool) -> 
 fn run_continuation(cfg: &Config, h: &HopfPoint, c: &Common) -> Result<(), String> {
     let show = std::io::stderr().is_terminal();
     let vmax = cfg.branch.max_speed_ratio * h.critical_speed;
-    let br = continuation::continued_branch_observed(cfg, h, |pt| {
+    let observer = crate::control::observe(|pt: &continuation::ContinuationPoint| {
         if show {
             eprint!(
                 "\r[continuation] V = {:.4} m/s of {:.4}, max|z| = {:.4}   ",
@@ -495,7 +575,8 @@ fn run_continuation(cfg: &Config, h: &HopfPoint, c: &Common) -> Result<(), Strin
             );
             let _ = std::io::stderr().flush();
         }
-    })?;
+    });
+    let br = continuation::continued_branch(cfg, h, observer).map_err(|e| e.to_string())?;
     if show {
         eprint!("\r\x1b[2K");
     }

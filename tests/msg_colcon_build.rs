@@ -64,6 +64,10 @@ fn colcon_builds_the_interface_and_node_packages_and_ros2_run_starts_the_node() 
             "build",
             "--cargo-args",
             "--release",
+            // cargo-ament-build installs a [[bin]] with required-features only when they are
+            // named (the default features do not count)
+            "--features",
+            "cli",
             "--event-handlers",
             "console_direct-",
         ])

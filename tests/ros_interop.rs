@@ -729,7 +729,7 @@ fn a_failed_computation_is_published_as_failed_for_its_revision() {
             "revision",
             "/hopf_wheelset",
             "h3",
-            "1e308",
+            "1e200",
             "--orbit",
             "0@3.4",
         ],

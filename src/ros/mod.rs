@@ -3,6 +3,7 @@
 //!
 //! - [`args`]: `--ros-args` and `ROS_DOMAIN_ID` (ros2-client parses neither);
 //! - [`duplicate`]: refusing to start beside a node of the same name;
+//! - [`log`]: the node's logger (`/rosout` and stderr);
 //! - [`messages`]: serde mirrors of `msg/` (`hopf_wheelset_msgs`);
 //! - [`params`]: the parameter bridge (ROS parameters ↔ [`crate::config::Config`]);
 //! - [`param_services`]: the six `rcl_interfaces` parameter services, served by the node;
@@ -13,6 +14,7 @@
 
 pub mod args;
 pub mod duplicate;
+pub mod log;
 pub mod messages;
 pub mod node;
 pub mod param_services;

@@ -23,26 +23,21 @@ use super::args::{self, RosArgs};
 use super::duplicate;
 use super::messages::{self, BranchPoint, GetOrbitRequest, GetOrbitResponse, PACKAGE};
 use super::param_services;
-use super::params::{self, Bridge, Job};
+use super::params::{self, Bridge};
 use super::results;
+use crate::branch::at_speed;
 use crate::config::Config;
-use crate::continuation;
 use crate::hopf;
-use ros2_client::log::LogLevel;
 use ros2_client::qos::{Durability, History};
 use ros2_client::{
-    Context, ContextOptions, MessageTypeName, Name, NodeLoggingHandle, NodeName, NodeOptions,
-    Publisher, QosProfile, RosoutRaw, Server, ServiceMapping, ServiceTypeName,
+    Context, ContextOptions, MessageTypeName, Name, NodeName, NodeOptions, Publisher, QosProfile,
+    Server, ServiceMapping, ServiceTypeName,
 };
 use std::sync::{Arc, RwLock};
 use std::time::Duration;
 use tokio::sync::mpsc;
 
-/// Least time between two `~/branch_point` samples (a flooded reliable writer can stall an rclpy
-/// reader for good; a default sweep of 25 points then streams in 0.5 s).
-pub const POINT_INTERVAL: Duration = Duration::from_millis(20);
-/// Least time between two publications of a latched result on one topic.
-pub const LATCHED_INTERVAL: Duration = Duration::from_millis(100);
+pub use super::results::{LATCHED_INTERVAL, POINT_INTERVAL};
 
 /// How long the node waits at shutdown for a computation still running (it is then abandoned:
 /// the process exits).
@@ -71,62 +66,8 @@ pub fn service_qos() -> QosProfile {
         .history(History::KeepLast { depth: 10 })
 }
 
-/// Logs to `/rosout` and to stderr (in the format of rcutils' console output).
-#[derive(Clone)]
-pub struct Log {
-    handle: Arc<NodeLoggingHandle>,
-    name: String,
-}
-
-impl Log {
-    /// Logs `msg`; the `/rosout` record carries the file and line of the caller of
-    /// [`Log::info`] / [`Log::warn`] / [`Log::error`] (`#[track_caller]`), as rcl's macros do.
-    #[track_caller]
-    fn log(&self, level: LogLevel, tag: &str, msg: &str) {
-        let at = std::panic::Location::caller();
-        let t = messages::Time::now();
-        eprintln!(
-            "[{tag}] [{}.{:09}] [{}]: {msg}",
-            t.sec, t.nanosec, self.name
-        );
-        self.handle.rosout_raw(
-            ros2_client::builtin_interfaces::Time::now(),
-            level,
-            &self.name,
-            msg,
-            at.file(),
-            "",
-            at.line(),
-        );
-    }
-    /// INFO
-    #[track_caller]
-    pub fn info(&self, msg: &str) {
-        self.log(LogLevel::Info, "INFO", msg)
-    }
-    /// WARN
-    #[track_caller]
-    pub fn warn(&self, msg: &str) {
-        self.log(LogLevel::Warn, "WARN", msg)
-    }
-    /// ERROR
-    #[track_caller]
-    pub fn error(&self, msg: &str) {
-        self.log(LogLevel::Error, "ERROR", msg)
-    }
-}
-
-/// The last finished computation, from which `~/get_orbit` answers.
-#[derive(Debug)]
-pub struct Current {
-    /// Its parameter set.
-    pub job: Job,
-    /// The continued branch (what `hopf-wheelset orbit` uses), or why it failed.
-    pub continued: Result<continuation::ContinuationBranch, String>,
-}
-
-/// The last finished computation, shared by the worker and the `~/get_orbit` server.
-pub type Shared = Arc<RwLock<Option<Arc<Current>>>>;
+pub use super::log::Log;
+pub use super::results::{Current, Shared};
 
 /// `hopf-wheelset node [--ros-args …]`: runs the node until SIGINT/SIGTERM. Errors (bad
 /// arguments, invalid start-up parameters, no DDS) come back before anything is published.
@@ -249,13 +190,15 @@ async fn run(
         )
         .map_err(|e| format!("service get_orbit: {e:?}"))?;
     let fq_name = node.fully_qualified_name();
-    let param_servers = param_services::create(&mut node, &fq_name)?;
+    let param_servers = param_services::create(&mut node, &fq_name, service_qos())?;
     let node = Arc::new(node);
+    let warn = log.clone();
     param_services::spawn(
         param_servers,
         Arc::clone(&node),
         Arc::clone(&bridge),
-        log.clone(),
+        Arc::new(move |m: &str| warn.warn(m)),
+        &Drain(log.clone()),
     );
     log.info(&format!(
         "node {} on ROS_DOMAIN_ID {domain}: publishing {private}/{{hopf_point,branch,branch_point,time_series,continued_branch}}, serving {private}/get_orbit",
@@ -364,9 +307,9 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
         0
     } else {
         // as many samples as fit one unfragmented answer, for however many orbits there are
-        match continuation::orbits_at_speed(&c.job.config, branch, req.speed, 0) {
+        match at_speed::orbits_at_speed(branch, req.speed, 0) {
             Ok(o) => asked.min(samples_that_fit(o.len())),
-            Err(e) => return GetOrbitResponse::failure(rev, e),
+            Err(e) => return GetOrbitResponse::failure(rev, e.to_string()),
         }
     };
     let capped = if asked > n {
@@ -374,8 +317,8 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
     } else {
         String::new()
     };
-    match continuation::orbits_at_speed(&c.job.config, branch, req.speed, n) {
-        Err(e) => GetOrbitResponse::failure(rev, e),
+    match at_speed::orbits_at_speed(branch, req.speed, n) {
+        Err(e) => GetOrbitResponse::failure(rev, e.to_string()),
         Ok(orbits) => GetOrbitResponse {
             success: true,
             message: format!(
@@ -450,6 +393,36 @@ pub async fn receive_requests<Req, Resp>(
     }
 }
 
+/// The parameter services' way of serving ([`param_services::Serve`]): this node's request
+/// drain ([`receive_requests`]) into a queue, answered in arrival order by a task of its own.
+struct Drain(Log);
+
+impl param_services::Serve for Drain {
+    fn serve<Req, Resp>(
+        &self,
+        server: Server<Req, Resp>,
+        what: &'static str,
+        answer: impl Fn(Req) -> Resp + Send + 'static,
+    ) where
+        Req: ros2_client::Message + Send + Sync + 'static,
+        Resp: ros2_client::Message + Send + Sync + 'static,
+        Server<Req, Resp>: Send + Sync,
+    {
+        let server = Arc::new(server);
+        let (tx, mut rx) = mpsc::channel(REQUEST_QUEUE);
+        let log = self.0.clone();
+        tokio::spawn(receive_requests(Arc::clone(&server), tx, what, log.clone()));
+        tokio::spawn(async move {
+            while let Some((id, req)) = rx.recv().await {
+                let resp = answer(req);
+                if let Err(e) = server.async_send_response(id, resp).await {
+                    log.warn(&format!("{what}: sending the response failed: {e:?}"));
+                }
+            }
+        });
+    }
+}
+
 /// Requests queued for [`serve_orbits`] (small structs). Only when this many wait unanswered does
 /// [`receive_requests`] stop draining the DDS reader.
 const REQUEST_QUEUE: usize = 1024;
@@ -503,13 +476,14 @@ async fn serve_orbits(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ros::params::Job;
 
     #[test]
     fn a_capped_answer_fits_one_unfragmented_message() {
         use crate::config::limits::MAX_SERVICE_REPLY_BYTES;
         let cfg = crate::config::Config::default();
         let h = hopf::analyse(&cfg.wheelset).unwrap();
-        let b = crate::continuation::continued_branch(&cfg, &h).unwrap();
+        let b = crate::continuation::continued_branch(&cfg, &h, ()).unwrap();
         let cur = Current {
             job: Job {
                 revision: 3,

@@ -16,14 +16,33 @@
 //! run. A result whose parameter set was superseded while it was computed is dropped and the
 //! rest of that revision is skipped: nothing stale is published after a newer revision.
 
+use super::log::Log;
 use super::messages::{self, BranchPoint, Header, HopfPoint, ParamsId, ResultStatus};
-use super::node::{Current, Log, Shared, LATCHED_INTERVAL, POINT_INTERVAL};
 use super::params::{Bridge, Job};
 use crate::{continuation, hopf, simulate, weber};
 use ros2_client::Publisher;
 use std::sync::Arc;
+use std::sync::RwLock;
 use std::time::{Duration, Instant};
 use tokio::sync::{mpsc, watch};
+
+/// Least time between two `~/branch_point` samples (a flooded reliable writer can stall an rclpy
+/// reader for good; a default sweep of 25 points then streams in 0.5 s).
+pub const POINT_INTERVAL: Duration = Duration::from_millis(20);
+/// Least time between two publications of a latched result on one topic.
+pub const LATCHED_INTERVAL: Duration = Duration::from_millis(100);
+
+/// The last finished computation, from which `~/get_orbit` answers.
+#[derive(Debug)]
+pub struct Current {
+    /// Its parameter set.
+    pub job: Job,
+    /// The continued branch (what `hopf-wheelset orbit` uses), or why it failed.
+    pub continued: Result<continuation::ContinuationBranch, String>,
+}
+
+/// The last finished computation, shared by the worker and the `~/get_orbit` server.
+pub type Shared = Arc<RwLock<Option<Arc<Current>>>>;
 
 /// The four latched publishers.
 pub struct Publishers {
@@ -137,7 +156,6 @@ async fn compute(
     current: &Shared,
     log: &Log,
 ) {
-    let superseded = |b: &Bridge| b.latest_revision() != job.revision;
     let id = ParamsId {
         revision: job.revision,
         hash: messages::parameters_hash(&job.config),
@@ -171,6 +189,26 @@ async fn compute(
         t0.elapsed().as_secs_f64()
     ));
 
+    let _done = weber_step(job, id, &h, bridge, &mut hopf_msg, log, out, points).await
+        && continued_step(job, id, &h, bridge, &mut hopf_msg, log, out, current).await
+        && series_step(job, &h, bridge, hopf_msg, log, out).await;
+}
+
+/// Step 2: Weber's branch → `~/branch`, then `~/hopf_point` with its status; `false` if the
+/// revision was superseded.
+#[allow(clippy::too_many_arguments)]
+async fn weber_step(
+    job: Job,
+    id: ParamsId,
+    h: &hopf::HopfPoint,
+    bridge: &Arc<Bridge>,
+    hopf_msg: &mut HopfPoint,
+    log: &Log,
+    out: &mut Outlets<'_>,
+    points: &mpsc::UnboundedSender<BranchPoint>,
+) -> bool {
+    let superseded = |b: &Bridge| b.latest_revision() != job.revision;
+    let cfg = job.config;
     // 2. Weber's branch
     let t = Instant::now();
     let (b, tx, hp) = (Arc::clone(bridge), points.clone(), h.clone());
@@ -178,18 +216,14 @@ async fn compute(
         let mut index = 0usize;
         // a newer parameter set cancels the sweep between two iterations of (44)
         let cancelled = || b.latest_revision() != job.revision;
-        weber::sweep_until(
-            &cfg.wheelset,
-            &hp,
-            &cfg.branch,
-            |p| {
-                if !cancelled() {
-                    let _ = tx.send(BranchPoint::new(Header::now(), job.revision, index, p));
-                }
-                index += 1;
-            },
-            &cancelled,
-        )
+        let stream = |p: &weber::BranchPoint| {
+            if !cancelled() {
+                let _ = tx.send(BranchPoint::new(Header::now(), job.revision, index, p));
+            }
+            index += 1;
+        };
+        let control = crate::control::Hooks::new(stream, &cancelled);
+        weber::sweep(&cfg.wheelset, &hp, &cfg.branch, control).map_err(|e| e.to_string())
     })
     .await;
     let secs = t.elapsed().as_secs_f64();
@@ -200,7 +234,7 @@ async fn compute(
             branch.as_ref().map_or(0, |b| b.points.len()),
             job.config.branch.epsilon_points
         ));
-        return;
+        return false;
     }
     let msg = match &branch {
         Ok(b) => {
@@ -231,20 +265,38 @@ async fn compute(
     if !out.branch.publish(msg, &job, bridge, log).await
         || !out.hopf.publish(hopf_msg.clone(), &job, bridge, log).await
     {
-        return;
+        return false;
     }
 
+    true
+}
+
+/// Step 3: the continued branch → `~/continued_branch` and `~/get_orbit`'s source, then
+/// `~/hopf_point`; `false` if the revision was superseded.
+#[allow(clippy::too_many_arguments)]
+async fn continued_step(
+    job: Job,
+    id: ParamsId,
+    h: &hopf::HopfPoint,
+    bridge: &Arc<Bridge>,
+    hopf_msg: &mut HopfPoint,
+    log: &Log,
+    out: &mut Outlets<'_>,
+    current: &Shared,
+) -> bool {
+    let superseded = |b: &Bridge| b.latest_revision() != job.revision;
+    let cfg = job.config;
     // 3. the continued branch, then ~/get_orbit's source
     let t = Instant::now();
     let (b, hp) = (Arc::clone(bridge), h.clone());
     let continued = blocking("the continuation", move || {
-        let cancelled = || b.latest_revision() != job.revision;
-        continuation::continued_branch_until(&cfg, &hp, |_| {}, &cancelled)
+        let control = crate::control::cancel_when(|| b.latest_revision() != job.revision);
+        continuation::continued_branch(&cfg, &hp, control).map_err(|e| e.to_string())
     })
     .await;
     let secs = t.elapsed().as_secs_f64();
     if superseded(bridge) {
-        return;
+        return false;
     }
     let msg = match &continued {
         Ok(c) => {
@@ -278,18 +330,33 @@ async fn compute(
     if !out.continued.publish(msg, &job, bridge, log).await
         || !out.hopf.publish(hopf_msg.clone(), &job, bridge, log).await
     {
-        return;
+        return false;
     }
 
+    true
+}
+
+/// Step 4: the time series → `~/time_series`, then `~/hopf_point` with every status.
+async fn series_step(
+    job: Job,
+    h: &hopf::HopfPoint,
+    bridge: &Arc<Bridge>,
+    mut hopf_msg: HopfPoint,
+    log: &Log,
+    out: &mut Outlets<'_>,
+) -> bool {
+    let superseded = |b: &Bridge| b.latest_revision() != job.revision;
+    let cfg = job.config;
     // 4. the time series
     let t = Instant::now();
     let b = Arc::clone(bridge);
     let sim = blocking("the simulation", move || {
-        simulate::simulate_until(&cfg, &|| b.latest_revision() != job.revision)
+        let control = crate::control::cancel_when(|| b.latest_revision() != job.revision);
+        simulate::simulate(&cfg, control).map_err(|e| e.to_string())
     })
     .await;
     if superseded(bridge) {
-        return;
+        return false;
     }
     let computed = t.elapsed().as_secs_f64();
     let msg = match &sim {
@@ -307,7 +374,7 @@ async fn compute(
         }
     };
     if !out.time_series.publish(msg, &job, bridge, log).await {
-        return;
+        return false;
     }
     if let Ok(ts) = &sim {
         log.info(&format!(
@@ -320,6 +387,7 @@ async fn compute(
         ));
     }
     out.hopf.publish(hopf_msg, &job, bridge, log).await;
+    true
 }
 
 /// Publishes `~/branch_point` samples as the sweep finds them, at most one per
