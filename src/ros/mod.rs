@@ -2,19 +2,30 @@
 //! ROS 2 graph. Everything ROS lives here; the core never depends on it.
 //!
 //! - [`args`]: `--ros-args` and `ROS_DOMAIN_ID` (ros2-client parses neither);
+//! - [`duplicate`]: refusing to start beside a node of the same name;
+//! - [`log`]: the node's logger (`/rosout` and stderr);
 //! - [`messages`]: serde mirrors of `msg/` (`hopf_wheelset_msgs`);
 //! - [`params`]: the parameter bridge (ROS parameters ↔ [`crate::config::Config`]);
 //! - [`param_services`]: the six `rcl_interfaces` parameter services, served by the node;
 //! - [`node`]: publishers, the service, and the computation worker;
 //! - [`replies`]: every service reply bounded (at most 4 MiB; a refusal that says why instead);
 //! - [`watchdog`]: exits the node if a DDS thread has ended, rather than run deaf.
+//! - [`node`]: publishers and the services;
+//! - [`results`]: the computation worker, publishing each result as it comes, with its status;
+//! - [`revisions`]: answers from an older parameter revision say so;
+//! - [`type_hash`]: RIHS01 type hashes of the interfaces, as rosidl computes them.
 
 pub mod args;
+pub mod duplicate;
+pub mod log;
 pub mod messages;
 pub mod node;
 pub mod param_services;
 pub mod params;
 pub mod replies;
+pub mod results;
+pub mod revisions;
+pub mod type_hash;
 pub mod watchdog;
 
 pub use node::run_node;

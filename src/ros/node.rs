@@ -5,13 +5,12 @@
 //!   created; nothing heavy ever runs on it;
 //! - the six **parameter services**, the node's own ([`super::param_services`]): requests
 //!   drained as they arrive, real descriptors, atomic sets checked as a whole;
-//! - the **worker**: for each accepted parameter set (newest first, see [`params::Bridge`]) it
-//!   computes the Hopf point and Weber's branch on a blocking thread, publishes `~/hopf_point` and
-//!   `~/branch` (latched), then simulates and publishes `~/time_series` (latched), then continues
-//!   the branch past Weber's range and publishes `~/continued_branch` (latched), which
-//!   `~/get_orbit` answers from. A result whose parameter set was
-//!   superseded while it was computed is dropped, so a stale result is never published after a
-//!   newer one;
+//! - the **worker** ([`super::results`]): for each accepted parameter set (newest first, see
+//!   [`params::Bridge`]) it publishes each latched result as soon as it is computed, on blocking
+//!   threads: `~/hopf_point` first, then `~/branch`, `~/continued_branch` (which `~/get_orbit`
+//!   answers from) and `~/time_series`, each with its revision and status (a failed
+//!   computation is published as failed). A result whose parameter set was superseded while it
+//!   was computed is dropped, so a stale result is never published after a newer one;
 //! - the **pacer** of `~/branch_point`: publishes the points as the sweep finds them, at most one
 //!   per [`POINT_INTERVAL`], dropping points of superseded computations;
 //! - the **server** of `~/get_orbit`: each request is computed on a blocking thread from the
@@ -21,32 +20,24 @@
 //!   [`receive_requests`]: RustDDS drops samples a reader leaves untaken too long).
 
 use super::args::{self, RosArgs};
-use super::messages::{
-    self, BranchPoint, GetOrbitRequest, GetOrbitResponse, Header, ParamsId, PACKAGE,
-};
+use super::duplicate;
+use super::messages::{self, BranchPoint, GetOrbitRequest, GetOrbitResponse, PACKAGE};
 use super::param_services;
-use super::params::{self, Bridge, Job};
+use super::params::{self, Bridge};
+use super::results;
 use crate::branch::at_speed;
 use crate::config::Config;
-use crate::continuation;
 use crate::hopf;
-use crate::simulate;
-use crate::weber;
-use ros2_client::log::LogLevel;
 use ros2_client::qos::{Durability, History};
 use ros2_client::{
-    Context, ContextOptions, MessageTypeName, Name, NodeLoggingHandle, NodeName, NodeOptions,
-    Publisher, QosProfile, RosoutRaw, Server, ServiceMapping, ServiceTypeName,
+    Context, ContextOptions, MessageTypeName, Name, NodeName, NodeOptions, Publisher, QosProfile,
+    Server, ServiceMapping, ServiceTypeName,
 };
 use std::sync::{Arc, RwLock};
-use std::time::{Duration, Instant};
-use tokio::sync::{mpsc, watch};
+use std::time::Duration;
+use tokio::sync::mpsc;
 
-/// Least time between two `~/branch_point` samples (a flooded reliable writer can stall an rclpy
-/// reader for good; a default sweep of 25 points then streams in 0.5 s).
-pub const POINT_INTERVAL: Duration = Duration::from_millis(20);
-/// Least time between two publications of a latched result on one topic.
-pub const LATCHED_INTERVAL: Duration = Duration::from_millis(100);
+pub use super::results::{LATCHED_INTERVAL, POINT_INTERVAL};
 
 /// How long the node waits at shutdown for a computation still running (it is then abandoned:
 /// the process exits).
@@ -86,59 +77,14 @@ pub fn reply_qos() -> QosProfile {
     service_qos().history(History::KeepLast { depth: 100 })
 }
 
-/// Logs to `/rosout` and to stderr (in the format of rcutils' console output).
-#[derive(Clone)]
-pub struct Log {
-    handle: Arc<NodeLoggingHandle>,
-    name: String,
-}
-
-impl Log {
-    fn log(&self, level: LogLevel, tag: &str, msg: &str) {
-        let t = messages::Time::now();
-        eprintln!(
-            "[{tag}] [{}.{:09}] [{}]: {msg}",
-            t.sec, t.nanosec, self.name
-        );
-        self.handle.rosout_raw(
-            ros2_client::builtin_interfaces::Time::now(),
-            level,
-            &self.name,
-            msg,
-            file!(),
-            "",
-            line!(),
-        );
-    }
-    /// INFO
-    pub fn info(&self, msg: &str) {
-        self.log(LogLevel::Info, "INFO", msg)
-    }
-    /// WARN
-    pub fn warn(&self, msg: &str) {
-        self.log(LogLevel::Warn, "WARN", msg)
-    }
-    /// ERROR
-    pub fn error(&self, msg: &str) {
-        self.log(LogLevel::Error, "ERROR", msg)
-    }
-}
-
-/// The last finished computation, from which `~/get_orbit` answers.
-#[derive(Debug)]
-pub struct Current {
-    /// Its parameter set.
-    pub job: Job,
-    /// The continued branch (what `hopf-wheelset orbit` uses), or why it failed.
-    pub continued: Result<continuation::ContinuationBranch, String>,
-}
-
-type Shared = Arc<RwLock<Option<Arc<Current>>>>;
+pub use super::log::Log;
+pub use super::results::{Current, Shared};
 
 /// `hopf-wheelset node [--ros-args …]`: runs the node until SIGINT/SIGTERM. Errors (bad
 /// arguments, invalid start-up parameters, no DDS) come back before anything is published.
 pub fn run_node(argv: &[String]) -> Result<(), String> {
-    let ros = args::parse(argv).map_err(|e| e.to_string())?;
+    let (argv, allow_duplicate) = duplicate::take_allow_flag(argv);
+    let ros = args::parse(&argv).map_err(|e| e.to_string())?;
     let domain = args::domain_id(std::env::var("ROS_DOMAIN_ID").ok().as_deref())
         .map_err(|e| e.to_string())?;
     let (config, warnings) = args::resolve_config(&ros)?;
@@ -149,7 +95,7 @@ pub fn run_node(argv: &[String]) -> Result<(), String> {
         .enable_all()
         .build()
         .map_err(|e| format!("cannot start the tokio runtime: {e}"))?;
-    let result = rt.block_on(run(ros, domain, config, warnings));
+    let result = rt.block_on(run(ros, domain, config, warnings, allow_duplicate));
     // A computation still running on a blocking thread (only a newer parameter set cancels it) must not
     // hold up the exit after SIGINT/SIGTERM: dropping the runtime would wait for it to finish.
     rt.shutdown_timeout(SHUTDOWN_GRACE);
@@ -176,6 +122,7 @@ async fn run(
     domain: u16,
     config: Config,
     warnings: Vec<String>,
+    allow_duplicate: bool,
 ) -> Result<(), String> {
     let ctx = Context::with_options(ContextOptions::new().domain_id(domain))
         .map_err(|e| format!("cannot create the DDS participant: {e:?}"))?;
@@ -276,17 +223,22 @@ async fn run(
 
     let current: Shared = Arc::new(RwLock::new(None));
     let (point_tx, point_rx) = mpsc::unbounded_channel();
-    tokio::spawn(pace_points(
+    tokio::spawn(results::pace_points(
         point_rx,
         point_pub,
         Arc::clone(&bridge),
         log.clone(),
     ));
-    tokio::spawn(serve_orbits(server, Arc::clone(&current), log.clone()));
-    tokio::spawn(worker(
+    tokio::spawn(serve_orbits(
+        server,
+        Arc::clone(&current),
+        Arc::clone(&bridge),
+        log.clone(),
+    ));
+    tokio::spawn(results::worker(
         jobs,
         Arc::clone(&bridge),
-        Publishers {
+        results::Publishers {
             hopf: hopf_pub,
             branch: branch_pub,
             time_series: ts_pub,
@@ -297,11 +249,33 @@ async fn run(
         log.clone(),
     ));
 
-    wait_for_shutdown().await;
-    log.info("shutting down");
+    // a namesake on the graph (found within duplicate::WINDOW) stops this node
+    let fq = node.fully_qualified_name();
+    let namesake = async {
+        match duplicate::watch(&ctx, &fq).await {
+            Err(e) if !allow_duplicate => return e,
+            Err(e) => log.warn(&format!(
+                "{e} ({} given: running anyway)",
+                duplicate::ALLOW_FLAG
+            )),
+            Ok(()) => log.info(&format!(
+                "no other node named {fq} on the graph within {:?} of the start",
+                duplicate::WINDOW
+            )),
+        }
+        std::future::pending::<String>().await
+    };
+    let refused = tokio::select! {
+        _ = wait_for_shutdown() => None,
+        e = namesake => Some(e),
+    };
+    match &refused {
+        Some(e) => log.error(e),
+        None => log.info("shutting down"),
+    }
     node.stop_spinner();
     drop(node);
-    Ok(())
+    refused.map_or(Ok(()), Err)
 }
 
 async fn wait_for_shutdown() {
@@ -323,241 +297,6 @@ async fn wait_for_shutdown() {
     #[cfg(not(unix))]
     {
         let _ = tokio::signal::ctrl_c().await;
-    }
-}
-
-struct Publishers {
-    hopf: Publisher<messages::HopfPoint>,
-    branch: Publisher<messages::Branch>,
-    time_series: Publisher<messages::TimeSeries>,
-    continued: Publisher<messages::ContinuedBranch>,
-}
-
-/// Sleeps until `interval` has passed since `last`.
-async fn pace(last: Option<Instant>, interval: Duration) {
-    if let Some(t) = last {
-        let el = t.elapsed();
-        if el < interval {
-            tokio::time::sleep(interval - el).await;
-        }
-    }
-}
-
-async fn worker(
-    mut jobs: watch::Receiver<Job>,
-    bridge: Arc<Bridge>,
-    pubs: Publishers,
-    points: mpsc::UnboundedSender<BranchPoint>,
-    current: Shared,
-    log: Log,
-) {
-    let mut last_branch: Option<Instant> = None;
-    let mut last_ts: Option<Instant> = None;
-    let mut last_continued: Option<Instant> = None;
-    loop {
-        let job = *jobs.borrow_and_update();
-        let stale = |b: &Bridge| b.latest_revision() != job.revision;
-        let id = ParamsId {
-            revision: job.revision,
-            hash: messages::parameters_hash(&job.config),
-        };
-        let t0 = Instant::now();
-        let (b, tx) = (Arc::clone(&bridge), points.clone());
-        let computed = tokio::task::spawn_blocking(move || {
-            let h = hopf::analyse(&job.config.wheelset).map_err(|e| e.to_string())?;
-            let mut index = 0usize;
-            // a newer parameter set cancels the sweep between two iterations of (44)
-            let superseded = || b.latest_revision() != job.revision;
-            let stream = |p: &weber::BranchPoint| {
-                if !superseded() {
-                    let _ = tx.send(BranchPoint::new(Header::now(), job.revision, index, p));
-                }
-                index += 1;
-            };
-            let control = crate::control::Hooks::new(stream, &superseded);
-            weber::sweep(&job.config.wheelset, &h, &job.config.branch, control)
-                .map_err(|e| e.to_string())
-        })
-        .await
-        .unwrap_or_else(|e| Err(format!("the branch computation panicked: {e}")));
-        let secs = t0.elapsed().as_secs_f64();
-        match computed {
-            Err(e) => log.error(&format!(
-                "parameter revision {}: branch computation failed: {e}; still serving the previous results",
-                job.revision
-            )),
-            Ok(branch) if stale(&bridge) => log.info(&format!(
-                "parameter revision {} superseded while computing: cancelled after {} of {} orbits ({secs:.3} s), nothing published",
-                job.revision,
-                branch.points.len(),
-                job.config.branch.epsilon_points
-            )),
-            Ok(branch) => {
-                pace(last_branch, LATCHED_INTERVAL).await;
-                let msg = messages::Branch::new(id, &job.config, &branch, secs);
-                if !stale(&bridge) {
-                    if let Err(e) = pubs.hopf.async_publish(msg.hopf.clone()).await {
-                        log.warn(&format!("publishing hopf_point failed: {e:?}"));
-                    }
-                    if let Err(e) = pubs.branch.async_publish(msg).await {
-                        log.warn(&format!("publishing branch failed: {e:?}"));
-                    }
-                    last_branch = Some(Instant::now());
-                    log.info(&format!(
-                        "parameter revision {} (hash {:016x}): V0 = {:.6} m/s, {} branch points up to V = {:.4} m/s in {secs:.3} s{}",
-                        job.revision,
-                        id.hash,
-                        branch.hopf.critical_speed,
-                        branch.points.len(),
-                        branch.points.last().map_or(f64::NAN, |p| p.speed),
-                        branch.stopped.as_ref().map(|s| format!("; {s}")).unwrap_or_default()
-                    ));
-                    let v0 = branch.hopf.critical_speed;
-                    publish_time_series(&job, v0, &bridge, &pubs, &mut last_ts, &log).await;
-                    update_orbit_source(
-                        job,
-                        id,
-                        branch.hopf,
-                        &bridge,
-                        &pubs,
-                        &mut last_continued,
-                        &current,
-                        &log,
-                    )
-                    .await;
-                }
-            }
-        }
-        if jobs.changed().await.is_err() {
-            return;
-        }
-    }
-}
-
-/// Continues the branch past Weber's range (as `hopf-wheelset orbit` and `branch --method
-/// continuation` do), publishes it on `~/continued_branch` and makes it `~/get_orbit`'s source,
-/// unless a newer parameter set came meanwhile.
-#[allow(clippy::too_many_arguments)]
-async fn update_orbit_source(
-    job: Job,
-    id: ParamsId,
-    hopf: hopf::HopfPoint,
-    bridge: &Arc<Bridge>,
-    pubs: &Publishers,
-    last: &mut Option<Instant>,
-    current: &Shared,
-    log: &Log,
-) {
-    let t0 = Instant::now();
-    let b = Arc::clone(bridge);
-    let continued = tokio::task::spawn_blocking(move || {
-        let superseded = || b.latest_revision() != job.revision;
-        let control = crate::control::cancel_when(superseded);
-        crate::continuation::continued_branch(&job.config, &hopf, control)
-            .map_err(|e| e.to_string())
-    })
-    .await
-    .unwrap_or_else(|e| Err(format!("the continuation panicked: {e}")));
-    let secs = t0.elapsed().as_secs_f64();
-    if bridge.latest_revision() != job.revision {
-        return;
-    }
-    match &continued {
-        Ok(b) => {
-            log.info(&format!(
-                "parameter revision {}: continued branch: {} orbits, {:.4} to {:.4} m/s, {} special points, ended by {:?}, in {secs:.3} s",
-                job.revision,
-                b.points.len(),
-                b.points.iter().map(|p| p.speed).fold(f64::INFINITY, f64::min),
-                b.points.iter().map(|p| p.speed).fold(0.0, f64::max),
-                b.special_points.len(),
-                b.end,
-            ));
-            let msg = messages::ContinuedBranch::new(id, &job.config, b, secs);
-            pace(*last, LATCHED_INTERVAL).await;
-            if bridge.latest_revision() == job.revision {
-                if let Err(e) = pubs.continued.async_publish(msg).await {
-                    log.warn(&format!("publishing continued_branch failed: {e:?}"));
-                }
-                *last = Some(Instant::now());
-            }
-        }
-        Err(e) => log.error(&format!(
-            "parameter revision {}: continuation failed: {e}; get_orbit will refuse",
-            job.revision
-        )),
-    }
-    if let Ok(mut c) = current.write() {
-        *c = Some(Arc::new(Current { job, continued }));
-    }
-}
-
-async fn publish_time_series(
-    job: &Job,
-    critical_speed: f64,
-    bridge: &Arc<Bridge>,
-    pubs: &Publishers,
-    last: &mut Option<Instant>,
-    log: &Log,
-) {
-    let cfg = job.config;
-    let t0 = Instant::now();
-    let b = Arc::clone(bridge);
-    let revision = job.revision;
-    let sim = tokio::task::spawn_blocking(move || {
-        let control = crate::control::cancel_when(|| b.latest_revision() != revision);
-        simulate::simulate(&cfg, control).map_err(|e| e.to_string())
-    })
-    .await
-    .unwrap_or_else(|e| Err(format!("the simulation panicked: {e}")));
-    if bridge.latest_revision() != job.revision {
-        // superseded (and cancelled): nothing to report or publish
-        return;
-    }
-    match sim {
-        Err(e) => log.error(&format!(
-            "parameter revision {}: simulation failed: {e}",
-            job.revision
-        )),
-        Ok(ts) => {
-            pace(*last, LATCHED_INTERVAL).await;
-            if bridge.latest_revision() != job.revision {
-                return;
-            }
-            let msg = messages::TimeSeries::new(job.revision, &ts, critical_speed);
-            let computed = t0.elapsed().as_secs_f64();
-            if let Err(e) = pubs.time_series.async_publish(msg).await {
-                log.warn(&format!("publishing time_series failed: {e:?}"));
-            }
-            *last = Some(Instant::now());
-            log.info(&format!(
-                "parameter revision {}: time series of {} samples over {} s at V = {} m/s (simulated in {computed:.3} s, published after {:.3} s)",
-                job.revision,
-                ts.samples.len(),
-                ts.duration,
-                ts.speed,
-                t0.elapsed().as_secs_f64()
-            ));
-        }
-    }
-}
-
-async fn pace_points(
-    mut rx: mpsc::UnboundedReceiver<BranchPoint>,
-    publisher: Publisher<BranchPoint>,
-    bridge: Arc<Bridge>,
-    log: Log,
-) {
-    let mut last: Option<Instant> = None;
-    while let Some(p) = rx.recv().await {
-        if p.parameters_revision != bridge.latest_revision() {
-            continue;
-        }
-        pace(last, POINT_INTERVAL).await;
-        if let Err(e) = publisher.async_publish(p).await {
-            log.warn(&format!("publishing branch_point failed: {e:?}"));
-        }
-        last = Some(Instant::now());
     }
 }
 
@@ -631,6 +370,7 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
             ),
             parameters_revision: rev,
             orbits: orbits.iter().map(messages::Orbit::from).collect(),
+            latest_revision: rev,
         },
     }
 }
@@ -730,6 +470,7 @@ const REQUEST_QUEUE: usize = 1024;
 async fn serve_orbits(
     server: Server<GetOrbitRequest, GetOrbitResponse>,
     current: Shared,
+    bridge: Arc<Bridge>,
     log: Log,
 ) {
     let server = Arc::new(server);
@@ -746,8 +487,8 @@ async fn serve_orbits(
         let Ok(permit) = Arc::clone(&cores).acquire_owned().await else {
             return;
         };
-        let cur = current.read().ok().and_then(|c| c.clone());
-        let (server, log) = (Arc::clone(&server), log.clone());
+        let cur = current.read().unwrap_or_else(|p| p.into_inner()).clone();
+        let (server, log, bridge) = (Arc::clone(&server), log.clone(), Arc::clone(&bridge));
         tokio::spawn(async move {
             let _permit = permit;
             let speed = req.speed;
@@ -755,6 +496,7 @@ async fn serve_orbits(
             let resp = tokio::task::spawn_blocking(move || answer(cur.as_deref(), &req))
                 .await
                 .unwrap_or_else(|e| GetOrbitResponse::failure(rev, format!("internal error: {e}")));
+            let resp = super::revisions::mark_pending(resp, bridge.latest_revision());
             // bounded by construction (the sample count is capped to fit; this is the defence)
             let (resp, _) = super::replies::bounded(resp, "get_orbit");
             if !resp.success {
@@ -773,6 +515,7 @@ async fn serve_orbits(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ros::params::Job;
 
     #[test]
     fn a_capped_answer_fits_one_reply() {
