@@ -11,7 +11,7 @@ use std::collections::{BTreeMap, BTreeSet};
 /// Violations still being removed by the redesign (issue 16), one per line as the tests report
 /// them. The list may only shrink: a listed item that no longer occurs fails the test too, so
 /// it is struck off when it is fixed. Empty when the redesign is done.
-const NOT_YET_FIXED: &[&str] = &["long: ros::node::run", "long: ros::param_services::spawn"];
+const NOT_YET_FIXED: &[&str] = &[];
 
 fn check_against_known(kind: &str, found: BTreeSet<String>) {
     let known: BTreeSet<String> = NOT_YET_FIXED

@@ -30,8 +30,8 @@ use crate::config::Config;
 use crate::hopf;
 use ros2_client::qos::{Durability, History};
 use ros2_client::{
-    Context, ContextOptions, MessageTypeName, Name, NodeName, NodeOptions, Publisher, QosProfile,
-    Server, ServiceMapping, ServiceTypeName,
+    Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher,
+    QosProfile, Server, ServiceMapping, ServiceTypeName,
 };
 use std::sync::{Arc, RwLock};
 use std::time::Duration;
@@ -133,16 +133,62 @@ async fn run(
     .map_err(|e| format!("cannot start the DDS watchdog: {e}"))?;
     let (bridge, jobs) = Bridge::new(config);
     let bridge = Arc::new(bridge);
+    let (mut node, log) = create_node(&ctx, &ros, &config, &bridge)?;
+    for w in &warnings {
+        log.warn(w);
+    }
+    for i in &ros.ignored {
+        log.warn(&format!(
+            "`{i}`: accepted but not supported by this node; ignored"
+        ));
+    }
+    let private = private_namespace(&ros);
+    let endpoints = create_endpoints(&mut node, &private)?;
+    let fq_name = node.fully_qualified_name();
+    let param_servers = param_services::create(&mut node, &fq_name, service_qos(), reply_qos())?;
+    let node = Arc::new(node);
+    let warn = log.clone();
+    param_services::spawn(
+        param_servers,
+        Arc::clone(&node),
+        Arc::clone(&bridge),
+        Arc::new(move |m: &str| warn.warn(m)),
+        &Drain(log.clone()),
+    );
+    log.info(&format!(
+        "node {} on ROS_DOMAIN_ID {domain}: publishing {private}/{{hopf_point,branch,branch_point,time_series,continued_branch}}, serving {private}/get_orbit",
+        node.fully_qualified_name()
+    ));
+    spawn_computation(endpoints, jobs, &bridge, &log);
+    let refused =
+        wait_until_stopped(&ctx, &node.fully_qualified_name(), allow_duplicate, &log).await;
+    match &refused {
+        Some(e) => log.error(e),
+        None => log.info("shutting down"),
+    }
+    node.stop_spinner();
+    drop(node);
+    refused.map_or(Ok(()), Err)
+}
+
+/// The node with its declared parameters (validated and applied through `bridge`), its
+/// spinner running, and its logger.
+fn create_node(
+    ctx: &Context,
+    ros: &RosArgs,
+    config: &Config,
+    bridge: &Arc<Bridge>,
+) -> Result<(Node, Log), String> {
     // the parameter services are the node's own (param_services: requests drained as they
     // arrive, real descriptors, atomic sets checked as a whole); the values stay in
     // ros2-client's store
     let mut opts = NodeOptions::new()
         .enable_rosout(true)
         .start_parameter_services(false);
-    for (name, value) in params::declared(&config) {
+    for (name, value) in params::declared(config) {
         opts = opts.declare_parameter(name, value);
     }
-    let (bv, ba) = (Arc::clone(&bridge), Arc::clone(&bridge));
+    let (bv, ba) = (Arc::clone(bridge), Arc::clone(bridge));
     opts = opts
         .parameter_validator(Box::new(move |n, v| bv.validate(n, v)))
         .parameter_set_action(Box::new(move |n, v| ba.apply(n, v)));
@@ -161,18 +207,20 @@ async fn run(
     };
     let refusals = log.clone();
     bridge.report_refusals_to(Box::new(move |m| refusals.warn(m)));
-    for w in &warnings {
-        log.warn(w);
-    }
-    for i in &ros.ignored {
-        log.warn(&format!(
-            "`{i}`: accepted but not supported by this node; ignored"
-        ));
-    }
+    Ok((node, log))
+}
 
-    let private = private_namespace(&ros);
+/// The node's publishers and its `~/get_orbit` server.
+struct Endpoints {
+    results: results::Publishers,
+    points: Publisher<BranchPoint>,
+    get_orbit: Server<GetOrbitRequest, GetOrbitResponse>,
+}
+
+/// Creates the publishers and the `~/get_orbit` server under the private namespace `private`.
+fn create_endpoints(node: &mut Node, private: &str) -> Result<Endpoints, String> {
     let topic_name = |base: &str| {
-        Name::new(&private, base).map_err(|e| format!("topic name {private}/{base}: {e:?}"))
+        Name::new(private, base).map_err(|e| format!("topic name {private}/{base}: {e:?}"))
     };
     macro_rules! publisher {
         ($base:literal, $ty:literal, $qos:expr) => {{
@@ -188,15 +236,14 @@ async fn run(
                 .map_err(|e| format!("publisher {}: {e:?}", $base))?
         }};
     }
-    let hopf_pub: Publisher<messages::HopfPoint> =
-        publisher!("hopf_point", "HopfPoint", latched_qos());
-    let branch_pub: Publisher<messages::Branch> = publisher!("branch", "Branch", latched_qos());
-    let ts_pub: Publisher<messages::TimeSeries> =
-        publisher!("time_series", "TimeSeries", latched_qos());
-    let point_pub: Publisher<BranchPoint> = publisher!("branch_point", "BranchPoint", stream_qos());
-    let continued_pub: Publisher<messages::ContinuedBranch> =
-        publisher!("continued_branch", "ContinuedBranch", latched_qos());
-    let server: Server<GetOrbitRequest, GetOrbitResponse> = node
+    let results = results::Publishers {
+        hopf: publisher!("hopf_point", "HopfPoint", latched_qos()),
+        branch: publisher!("branch", "Branch", latched_qos()),
+        time_series: publisher!("time_series", "TimeSeries", latched_qos()),
+        continued: publisher!("continued_branch", "ContinuedBranch", latched_qos()),
+    };
+    let points: Publisher<BranchPoint> = publisher!("branch_point", "BranchPoint", stream_qos());
+    let get_orbit = node
         .create_server(
             ServiceMapping::Enhanced,
             &topic_name("get_orbit")?,
@@ -205,54 +252,54 @@ async fn run(
             reply_qos(),
         )
         .map_err(|e| format!("service get_orbit: {e:?}"))?;
-    let fq_name = node.fully_qualified_name();
-    let param_servers = param_services::create(&mut node, &fq_name, service_qos(), reply_qos())?;
-    let node = Arc::new(node);
-    let warn = log.clone();
-    param_services::spawn(
-        param_servers,
-        Arc::clone(&node),
-        Arc::clone(&bridge),
-        Arc::new(move |m: &str| warn.warn(m)),
-        &Drain(log.clone()),
-    );
-    log.info(&format!(
-        "node {} on ROS_DOMAIN_ID {domain}: publishing {private}/{{hopf_point,branch,branch_point,time_series,continued_branch}}, serving {private}/get_orbit",
-        node.fully_qualified_name()
-    ));
+    Ok(Endpoints {
+        results,
+        points,
+        get_orbit,
+    })
+}
 
+/// Starts the computation worker, the pacing of `~/branch_point` and the `~/get_orbit` server.
+fn spawn_computation(
+    endpoints: Endpoints,
+    jobs: tokio::sync::watch::Receiver<params::Job>,
+    bridge: &Arc<Bridge>,
+    log: &Log,
+) {
     let current: Shared = Arc::new(RwLock::new(None));
     let (point_tx, point_rx) = mpsc::unbounded_channel();
     tokio::spawn(results::pace_points(
         point_rx,
-        point_pub,
-        Arc::clone(&bridge),
+        endpoints.points,
+        Arc::clone(bridge),
         log.clone(),
     ));
     tokio::spawn(serve_orbits(
-        server,
+        endpoints.get_orbit,
         Arc::clone(&current),
-        Arc::clone(&bridge),
+        Arc::clone(bridge),
         log.clone(),
     ));
     tokio::spawn(results::worker(
         jobs,
-        Arc::clone(&bridge),
-        results::Publishers {
-            hopf: hopf_pub,
-            branch: branch_pub,
-            time_series: ts_pub,
-            continued: continued_pub,
-        },
+        Arc::clone(bridge),
+        endpoints.results,
         point_tx,
         current,
         log.clone(),
     ));
+}
 
-    // a namesake on the graph (found within duplicate::WINDOW) stops this node
-    let fq = node.fully_qualified_name();
+/// Waits for SIGINT/SIGTERM (`None`), or for a namesake on the graph found within
+/// [`duplicate::WINDOW`] of the start (`Some(why)`, unless `allow_duplicate`).
+async fn wait_until_stopped(
+    ctx: &Context,
+    fq: &str,
+    allow_duplicate: bool,
+    log: &Log,
+) -> Option<String> {
     let namesake = async {
-        match duplicate::watch(&ctx, &fq).await {
+        match duplicate::watch(ctx, fq).await {
             Err(e) if !allow_duplicate => return e,
             Err(e) => log.warn(&format!(
                 "{e} ({} given: running anyway)",
@@ -265,17 +312,10 @@ async fn run(
         }
         std::future::pending::<String>().await
     };
-    let refused = tokio::select! {
+    tokio::select! {
         _ = wait_for_shutdown() => None,
         e = namesake => Some(e),
-    };
-    match &refused {
-        Some(e) => log.error(e),
-        None => log.info("shutting down"),
     }
-    node.stop_spinner();
-    drop(node);
-    refused.map_or(Ok(()), Err)
 }
 
 async fn wait_for_shutdown() {

@@ -183,6 +183,78 @@ fn lock(m: &Mutex<()>) -> MutexGuard<'_, ()> {
     m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
+/// `set_parameters`: each value on its own, through the store (whose validator is the bridge).
+fn set_each(node: &Node, warn: &Warn, req: SetParametersRequest) -> SetParametersResponse {
+    if let Some(why) = replies::set_request_too_large("set_parameters", &req.parameter) {
+        warn(&why);
+        return SetParametersResponse { results: vec![] }.refusal(&why);
+    }
+    SetParametersResponse {
+        results: req
+            .parameter
+            .into_iter()
+            .map(|p| {
+                let Parameter { name, value } = Parameter::from(p);
+                match node.set_parameter(&name, value) {
+                    Ok(()) => raw::SetParametersResult {
+                        successful: true,
+                        reason: String::new(),
+                    },
+                    Err(reason) => raw::SetParametersResult {
+                        successful: false,
+                        reason,
+                    },
+                }
+            })
+            .collect(),
+    }
+}
+
+/// `set_parameters_atomically`: the whole set checked once by the bridge, then stored.
+fn set_atomically(
+    node: &Node,
+    bridge: &Bridge,
+    warn: &Warn,
+    req: SetParametersRequest,
+) -> SetParametersAtomicallyResponse {
+    if let Some(why) = replies::set_request_too_large("set_parameters_atomically", &req.parameter) {
+        warn(&why);
+        return SetParametersAtomicallyResponse {
+            result: raw::SetParametersResult {
+                successful: false,
+                reason: String::new(),
+            },
+        }
+        .refusal(&why);
+    }
+    // a name given twice: the last value wins (as in rclcpp), stored once
+    let mut changes: Vec<(String, ParameterValue)> = Vec::new();
+    for p in req.parameter {
+        let Parameter { name, value } = Parameter::from(p);
+        changes.retain(|(n, _)| *n != name);
+        changes.push((name, value));
+    }
+    // the values reach the store (and /parameter_events) one by one, after the whole set was
+    // checked; the one lock keeps every other request out meanwhile
+    let result = bridge.apply_all(&changes).and_then(|()| {
+        // the bridge holds the new set already: storing each value changes nothing more
+        for (name, value) in changes {
+            node.set_parameter(&name, value)
+                .map_err(|e| format!("`{name}` accepted in the set but not stored: {e}"))?;
+        }
+        Ok(())
+    });
+    if let Err(e) = &result {
+        warn(&format!("atomic parameter change refused: {e}"));
+    }
+    SetParametersAtomicallyResponse {
+        result: raw::SetParametersResult {
+            successful: result.is_ok(),
+            reason: result.err().unwrap_or_default(),
+        },
+    }
+}
+
 /// Starts serving the six services of `servers` from `node`'s parameter store, through `serve`;
 /// refused atomic sets are told to `warn`.
 pub fn spawn(
@@ -232,29 +304,7 @@ pub fn spawn(
     );
     serve.serve(servers.set, "set_parameters", move |req| {
         let _one = lock(&m);
-        if let Some(why) = replies::set_request_too_large("set_parameters", &req.parameter) {
-            w(&why);
-            return SetParametersResponse { results: vec![] }.refusal(&why);
-        }
-        SetParametersResponse {
-            results: req
-                .parameter
-                .into_iter()
-                .map(|p| {
-                    let Parameter { name, value } = Parameter::from(p);
-                    match n.set_parameter(&name, value) {
-                        Ok(()) => raw::SetParametersResult {
-                            successful: true,
-                            reason: String::new(),
-                        },
-                        Err(reason) => raw::SetParametersResult {
-                            successful: false,
-                            reason,
-                        },
-                    }
-                })
-                .collect(),
-        }
+        set_each(&n, &w, req)
     });
     let (n, b, m) = (
         Arc::clone(&node),
@@ -266,44 +316,7 @@ pub fn spawn(
         "set_parameters_atomically",
         move |req| {
             let _one = lock(&m);
-            if let Some(why) =
-                replies::set_request_too_large("set_parameters_atomically", &req.parameter)
-            {
-                warn(&why);
-                return SetParametersAtomicallyResponse {
-                    result: raw::SetParametersResult {
-                        successful: false,
-                        reason: String::new(),
-                    },
-                }
-                .refusal(&why);
-            }
-            // a name given twice: the last value wins (as in rclcpp), stored once
-            let mut changes: Vec<(String, ParameterValue)> = Vec::new();
-            for p in req.parameter {
-                let Parameter { name, value } = Parameter::from(p);
-                changes.retain(|(n, _)| *n != name);
-                changes.push((name, value));
-            }
-            // the values reach the store (and /parameter_events) one by one, after the whole
-            // set was checked; the one lock keeps every other request out meanwhile
-            let result = b.apply_all(&changes).and_then(|()| {
-                // the bridge holds the new set already: storing each value changes nothing more
-                for (name, value) in changes {
-                    n.set_parameter(&name, value)
-                        .map_err(|e| format!("`{name}` accepted in the set but not stored: {e}"))?;
-                }
-                Ok(())
-            });
-            if let Err(e) = &result {
-                warn(&format!("atomic parameter change refused: {e}"));
-            }
-            SetParametersAtomicallyResponse {
-                result: raw::SetParametersResult {
-                    successful: result.is_ok(),
-                    reason: result.err().unwrap_or_default(),
-                },
-            }
+            set_atomically(&n, &b, &warn, req)
         },
     );
     let n = Arc::clone(&node);
