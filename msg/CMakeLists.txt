@@ -19,6 +19,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ContinuedBranch.msg"
   "msg/Branch.msg"
   "msg/TimeSeries.msg"
+  "msg/LocatedPoint.msg"
+  "msg/CriticalSpeeds.msg"
+  "msg/HuntingState.msg"
   "srv/GetOrbit.srv"
   DEPENDENCIES builtin_interfaces std_msgs
 )

@@ -6,7 +6,7 @@
   <description>
     Messages and the service of the hopf-wheelset node: the Hopf point (onset of hunting) of a
     railway wheelset, Weber's branch of periodic orbits, simulated time series, and the orbit at a
-    requested forward speed.
+    requested forward speed, the critical speeds, and the hunting state at a live forward speed.
   </description>
   <maintainer email="hopf-wheelset@example.invalid">hopf-wheelset developers</maintainer>
   <license>MIT OR Apache-2.0</license>

@@ -73,7 +73,9 @@ enum Command {
     /// default, or --json.
     Simulate(Common),
     /// Figures: the paper's Figures 1–7 for its six cases (or the given parameters), the
-    /// Floquet multiplier against speed, and a time series below and above V0.
+    /// Floquet multiplier against speed, and a time series below and above V0; with a flange
+    /// (flange_stiffness > 0) also the bifurcation diagram of the flanged branch and, when it is
+    /// bistable, the bistability simulation (PNG; e.g. --params params/flange_worn.yaml).
     Plot {
         /// ROS 2 parameter file; with it (or -p) only that parameter set is drawn.
         #[arg(long, value_name = "FILE")]
@@ -467,10 +469,47 @@ fn run_plot(
     } else {
         plot::Format::Png
     };
+    // the flange figures first: their refusal of existing files comes before anything is written
+    let flanged = flange_figures(params, &cfg, out, force)?;
     for p in plot::write_all(&figs, out, fmt, force, data)? {
         println!("{}", p.display());
     }
+    for p in flanged {
+        println!("{}", p.display());
+    }
     Ok(())
+}
+
+/// With a flange (`flange_stiffness > 0`): the issue-11 figures of the parameter set
+/// ([`crate::flange_plot::write_figures`], PNG whatever `--format`), named after the parameter
+/// file without its `flange_` prefix (`params/flange_worn.yaml` → `flange_bifurcation_worn.png`,
+/// and `flange_bistability_worn.png` when the set is bistable), `flanged` without a file.
+fn flange_figures(
+    params: Option<&std::path::Path>,
+    cfg: &Config,
+    out: &std::path::Path,
+    force: bool,
+) -> Result<Vec<PathBuf>, String> {
+    if cfg.wheelset.flange_stiffness <= 0.0 {
+        return Ok(Vec::new());
+    }
+    let stem = params
+        .and_then(|p| p.file_stem())
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "flanged".into());
+    let name = stem.strip_prefix("flange_").unwrap_or(&stem).to_string();
+    if !force {
+        for f in ["flange_bifurcation", "flange_bistability"] {
+            let p = out.join(format!("{f}_{name}.png"));
+            if p.exists() {
+                return Err(format!(
+                    "{} exists; pass --force to replace existing files",
+                    p.display()
+                ));
+            }
+        }
+    }
+    crate::flange_plot::write_figures(&[(name.as_str(), cfg.wheelset)], &cfg.branch, out)
 }
 
 /// The `params` command: the parameters as a table, CSV, JSON or a ROS 2 parameter file.

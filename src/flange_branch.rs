@@ -789,8 +789,10 @@ impl<'a> Problem<'a> {
                 }
             }
         }
-        for w in branch.points.windows(2) {
-            let (a, b) = (&w[0], &w[1]);
+        // the located special points are nodes too: between a fold and its neighbours the
+        // branch passes speeds that neither neighbour brackets
+        for w in branch.nodes().windows(2) {
+            let (a, b) = (w[0], w[1]);
             if (a.u[5] - target) * (b.u[5] - target) > 0.0 {
                 continue;
             }
@@ -833,6 +835,28 @@ impl<'a> Problem<'a> {
             speed: self.params.speed_from_gamma(v[5] * self.hopf.gamma0),
         })?;
         self.make_point(&v, ev, t, it, res, &mesh, stats)
+    }
+
+    /// The orbit between `a` and `b` on the hyperplane normal to their chord through
+    /// `a.u + x·(b.u − a.u)` (`x ∈ [0, 1]`), on the finer of their meshes: a point of the branch
+    /// between two computed ones (what [`crate::hunting::Table::refined`] adds where the branch
+    /// is too coarse to interpolate).
+    pub fn between(
+        &self,
+        a: &FlangePoint,
+        b: &FlangePoint,
+        x: f64,
+    ) -> Result<FlangePoint, FlangeBranchError> {
+        let chord = b.u - a.u;
+        let c = chord / chord.norm();
+        let mesh = if a.mesh.steps() > b.mesh.steps() {
+            &a.mesh
+        } else {
+            &b.mesh
+        };
+        let guess = a.u + chord * x;
+        let mut stats = Stats::default();
+        self.section(&c, c.dot(&guess), &guess, &c, mesh, &mut stats)
     }
 
     /// The same orbit `point` re-solved at its own speed on a mesh `factor` times finer (each
@@ -914,6 +938,29 @@ fn illinois(
 }
 
 impl FlangeBranch {
+    /// The computed orbits and the located special points, in order along the branch (each
+    /// special point before the orbit of its `index`; several between the same two orbits in
+    /// order of distance from the first).
+    pub fn nodes(&self) -> Vec<&FlangePoint> {
+        let mut out: Vec<&FlangePoint> =
+            Vec::with_capacity(self.points.len() + self.special_points.len());
+        for (i, p) in self.points.iter().enumerate() {
+            let mut sp: Vec<&FlangePoint> = self
+                .special_points
+                .iter()
+                .filter(|sp| sp.index == i)
+                .map(|sp| &sp.orbit)
+                .collect();
+            if let Some(prev) = out.last().copied() {
+                let d = |q: &FlangePoint| (q.u - prev.u).norm();
+                sp.sort_by(|a, b| d(a).total_cmp(&d(b)));
+            }
+            out.extend(sp);
+            out.push(p);
+        }
+        out
+    }
+
     /// The critical speeds (see the module documentation).
     pub fn critical_speeds(&self) -> CriticalSpeeds {
         let v0 = self.hopf.critical_speed;

@@ -20,6 +20,8 @@
 //! - [`model::flange`]: the flange contact force φ(z) of issue 11 (a force law of the model);
 //! - [`mesh`]: step meshes that resolve the flange contact, fixed per Newton solve;
 //! - [`flange_branch`]: the flanged branch, located folds and multiplier crossings, critical speeds;
+//! - [`hunting`]: the hunting state (regime, amplitudes with error bounds) at a live forward speed,
+//!   read off a computed branch;
 //! - [`simulate`]: direct simulation (time series);
 //! - [`parallel`]: independent cases on the free cores.
 
@@ -37,6 +39,7 @@ pub mod flange_branch;
 #[cfg(feature = "plot")]
 pub mod flange_plot;
 pub mod hopf;
+pub mod hunting;
 pub mod mesh;
 pub mod model;
 pub mod ode;

@@ -6,6 +6,7 @@
 #![cfg(feature = "ros")]
 
 use hopf_wheelset::ros::messages::{self as m};
+use hopf_wheelset::ros::monitor_msgs as mm;
 use serde::ser::{self, Serialize};
 use std::collections::BTreeMap;
 use std::fmt;
@@ -373,7 +374,14 @@ fn examples() -> Vec<Ty> {
         special_points: vec![m::SpecialPoint::default()],
         ..Default::default()
     };
+    let critical = mm::CriticalSpeeds {
+        special_points: vec![mm::LocatedPoint::default()],
+        ..Default::default()
+    };
     vec![
+        layout(&critical),
+        layout(&mm::LocatedPoint::default()),
+        layout(&mm::HuntingState::default()),
         layout(&continued),
         layout(&m::ContinuationPoint::default()),
         layout(&m::SpecialPoint::default()),

@@ -149,3 +149,41 @@ fn an_unwritable_output_is_a_clear_error() {
     assert!(err.contains("cannot create output folder"), "{err}");
     assert!(!err.contains("panicked"));
 }
+
+#[test]
+fn a_flanged_parameter_set_also_gets_the_flange_figures() {
+    let d = tmpdir("flange");
+    let o = d.to_str().unwrap();
+    let args = ["plot", "--out", o, "--params", "params/flange_worn.yaml"];
+    let (code, stdout, err) = cli(&args);
+    assert_eq!(code, 0, "{err}");
+    for name in ["flange_bifurcation_worn", "flange_bistability_worn"] {
+        let p = d.join(format!("{name}.png"));
+        assert_eq!(png_size(&p), (1000, 700), "{name}");
+        assert!(stdout.contains(&p.display().to_string()), "{stdout}");
+    }
+    // existing flange figures need --force too, and nothing is written before the refusal
+    let (code, _, err) = cli(&args);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("flange_bifurcation_worn.png exists; pass --force"),
+        "{err}"
+    );
+    // a flange-free set draws none
+    let e = tmpdir("noflange");
+    let (code, _, err) = cli(&[
+        "plot",
+        "--out",
+        e.to_str().unwrap(),
+        "--params",
+        "params/hopf_wheelset.yaml",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!std::fs::read_dir(&e).unwrap().any(|f| f
+        .unwrap()
+        .file_name()
+        .to_string_lossy()
+        .starts_with("flange_")));
+    let _ = std::fs::remove_dir_all(&d);
+    let _ = std::fs::remove_dir_all(&e);
+}

@@ -17,3 +17,5 @@ float64[4] initial_state        # initial state (z, dz/dt, theta, dtheta/dt), z(
 uint32 iterations               # Newton iterations of the shooting
 float64 residual                # closure |x(T; s) - s|/|s| (dimensionless)
 Sample[] samples                # z, dz/dt, theta, dtheta/dt over one period, t from 0
+float64 lateral_amplitude_m     # max|y| = b max|z| (m)
+float64 flange_penetration_m    # max(max|y| - flange_clearance, 0) (m); 0 without a flange (flange_stiffness = 0)

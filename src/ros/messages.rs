@@ -682,6 +682,10 @@ pub struct Orbit {
     pub residual: f64,
     /// z, dz/dt, theta, dtheta/dt over one period, t from 0
     pub samples: Vec<Sample>,
+    /// max|y| = b max|z| (m); NaN until [`Orbit::with_si`]
+    pub lateral_amplitude_m: f64,
+    /// max(max|y| - flange_clearance, 0) (m); 0 without a flange; NaN until [`Orbit::with_si`]
+    pub flange_penetration_m: f64,
 }
 impl Message for Orbit {}
 
@@ -689,7 +693,48 @@ impl From<&orbit::Orbit> for Orbit {
     fn from(o: &orbit::Orbit) -> Self {
         from_summary!(Self, &o.orbit, {
             samples: o.samples.iter().map(Sample::from).collect(),
+            lateral_amplitude_m: f64::NAN,
+            flange_penetration_m: f64::NAN,
         })
+    }
+}
+
+impl Orbit {
+    /// The orbit with its SI amplitude (m) and flange penetration (m, 0 without a flange) for
+    /// the wheelset `p`.
+    pub fn with_si(mut self, p: &crate::model::WheelsetParams) -> Self {
+        self.lateral_amplitude_m = self.lateral_amplitude * p.semi_gauge;
+        self.flange_penetration_m = if p.flange_stiffness > 0.0 {
+            (self.lateral_amplitude_m - p.flange_clearance).max(0.0)
+        } else {
+            0.0
+        };
+        self
+    }
+
+    /// The message for an orbit of the flanged branch (`iterations`: of its corrector; samples
+    /// added by the caller).
+    pub fn from_flange(o: &crate::flange_branch::FlangePoint) -> Self {
+        Self {
+            speed: o.speed,
+            gamma: o.gamma,
+            gamma_ratio: o.gamma_ratio,
+            epsilon: f64::NAN,
+            period: o.period,
+            lateral_amplitude: o.lateral_amplitude,
+            lateral_velocity_amplitude: o.lateral_velocity_amplitude,
+            yaw_amplitude: o.yaw_amplitude,
+            yaw_rate_amplitude: o.yaw_rate_amplitude,
+            floquet_multiplier: cx(o.floquet_multiplier),
+            multipliers: o.multipliers.map(cx),
+            stable: o.stable,
+            initial_state: o.initial_state,
+            iterations: u32::try_from(o.iterations).unwrap_or(u32::MAX),
+            residual: o.residual,
+            samples: Vec::new(),
+            lateral_amplitude_m: o.lateral_amplitude_m,
+            flange_penetration_m: o.flange_penetration_m,
+        }
     }
 }
 
@@ -708,6 +753,9 @@ pub struct GetOrbitResponse {
     /// newest accepted parameter revision; > `parameters_revision`: its branch is still being
     /// computed and this answer is from the older set (`message` says so)
     pub latest_revision: u32,
+    /// the branch that answered: [`GetOrbitResponse::CONTINUED`] (no flange) or
+    /// [`GetOrbitResponse::FLANGED`] (flange_stiffness > 0)
+    pub source: String,
 }
 impl Message for GetOrbitResponse {}
 
@@ -720,8 +768,14 @@ impl GetOrbitResponse {
             parameters_revision: revision,
             orbits: Vec::new(),
             latest_revision: revision,
+            source: String::new(),
         }
     }
+
+    /// `source` of an answer from the continued branch (no flange).
+    pub const CONTINUED: &'static str = "continued_branch";
+    /// `source` of an answer from the flanged branch.
+    pub const FLANGED: &'static str = "flanged_branch";
 }
 
 #[cfg(test)]

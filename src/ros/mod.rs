@@ -13,12 +13,18 @@
 //! - [`node`]: publishers and the services;
 //! - [`results`]: the computation worker, publishing each result as it comes, with its status;
 //! - [`revisions`]: answers from an older parameter revision say so;
-//! - [`type_hash`]: RIHS01 type hashes of the interfaces, as rosidl computes them.
+//! - [`type_hash`]: RIHS01 type hashes of the interfaces, as rosidl computes them;
+//! - [`critical`]: the critical speeds step of the worker (`~/critical_speeds`, the flanged
+//!   branch `~/get_orbit` answers from with a flange);
+//! - [`monitor_msgs`]: the critical-speed and monitoring messages, and the standard ones the
+//!   monitor reads and writes.
 
 pub mod args;
+pub mod critical;
 pub mod duplicate;
 pub mod log;
 pub mod messages;
+pub mod monitor_msgs;
 pub mod node;
 pub mod param_services;
 pub mod params;

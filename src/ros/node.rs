@@ -156,7 +156,7 @@ async fn run(
         &Drain(log.clone()),
     );
     log.info(&format!(
-        "node {} on ROS_DOMAIN_ID {domain}: publishing {private}/{{hopf_point,branch,branch_point,time_series,continued_branch}}, serving {private}/get_orbit",
+        "node {} on ROS_DOMAIN_ID {domain}: publishing {private}/{{hopf_point,branch,branch_point,time_series,continued_branch,critical_speeds}}, serving {private}/get_orbit",
         node.fully_qualified_name()
     ));
     spawn_computation(endpoints, jobs, &bridge, &log);
@@ -241,6 +241,7 @@ fn create_endpoints(node: &mut Node, private: &str) -> Result<Endpoints, String>
         branch: publisher!("branch", "Branch", latched_qos()),
         time_series: publisher!("time_series", "TimeSeries", latched_qos()),
         continued: publisher!("continued_branch", "ContinuedBranch", latched_qos()),
+        critical: publisher!("critical_speeds", "CriticalSpeeds", latched_qos()),
     };
     let points: Publisher<BranchPoint> = publisher!("branch_point", "BranchPoint", stream_qos());
     let get_orbit = node
@@ -348,6 +349,18 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
     let Some(c) = c else {
         return GetOrbitResponse::failure(0, "no branch has been computed yet");
     };
+    if super::critical::flanged(&c.job.config) {
+        let k = c.critical.as_deref();
+        return super::critical::answer(k, &c.job.config, c.job.revision, req, samples_that_fit);
+    }
+    let mut resp = answer_continued(c, req);
+    // a refusal too says which branch refused
+    resp.source = GetOrbitResponse::CONTINUED.into();
+    resp
+}
+
+/// [`answer`] from the continued branch (no flange).
+fn answer_continued(c: &Current, req: &GetOrbitRequest) -> GetOrbitResponse {
     let rev = c.job.revision;
     let branch = match &c.continued {
         Ok(b) => b,
@@ -409,8 +422,12 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
                     .join("; ")
             ),
             parameters_revision: rev,
-            orbits: orbits.iter().map(messages::Orbit::from).collect(),
+            orbits: orbits
+                .iter()
+                .map(|o| messages::Orbit::from(o).with_si(&cfg.wheelset))
+                .collect(),
             latest_revision: rev,
+            source: GetOrbitResponse::CONTINUED.into(),
         },
     }
 }
@@ -419,7 +436,7 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
 /// [`super::replies::MAX_SERVICE_REPLY_BYTES`] (a sample is 40 bytes of CDR, an orbit's other
 /// fields about 250, the message and the rest of the response under 2 kB), and within
 /// [`crate::config::limits::MAX_SAMPLES`].
-fn samples_that_fit(orbits: usize) -> usize {
+pub fn samples_that_fit(orbits: usize) -> usize {
     use super::replies::MAX_SERVICE_REPLY_BYTES;
     let k = orbits.max(1);
     let n = (MAX_SERVICE_REPLY_BYTES.saturating_sub(2048 + 256 * k) / (40 * k))
@@ -569,6 +586,7 @@ mod tests {
                 config: cfg,
             },
             continued: Ok(b),
+            critical: None,
         };
         let req = GetOrbitRequest {
             speed: 5.0,
@@ -602,7 +620,7 @@ mod tests {
         );
         assert_eq!(once.orbits.len(), direct.len());
         for (a, b) in once.orbits.iter().zip(&direct) {
-            assert_eq!(*a, messages::Orbit::from(b));
+            assert_eq!(*a, messages::Orbit::from(b).with_si(&cfg.wheelset));
         }
         // a request within the cap is served as asked
         let r = answer(

@@ -7,7 +7,10 @@
 //! 2. Weber's branch (streamed point by point on `~/branch_point`) → `~/branch`;
 //! 3. the branch continued past Weber's range → `~/continued_branch`, and it becomes
 //!    `~/get_orbit`'s source;
-//! 4. the simulated time series → `~/time_series`.
+//! 4. the critical speeds from the branch continued on the contact-resolving mesh (the flanged
+//!    branch, [`super::critical`]) → `~/critical_speeds`; with a flange (`flange_stiffness > 0`)
+//!    this branch, not step 3's, becomes `~/get_orbit`'s source, and only now;
+//! 5. the simulated time series → `~/time_series`.
 //!
 //! After steps 2–4 `~/hopf_point` is published again with that result's status, so the latched
 //! `~/hopf_point` always says which results of its revision are valid. A step that fails
@@ -39,6 +42,9 @@ pub struct Current {
     pub job: Job,
     /// The continued branch (what `hopf-wheelset orbit` uses), or why it failed.
     pub continued: Result<continuation::ContinuationBranch, String>,
+    /// The flanged branch of the same revision (what `~/get_orbit` answers from with a flange,
+    /// and the monitor reads), once computed.
+    pub critical: Option<Arc<super::critical::Critical>>,
 }
 
 /// The last finished computation, shared by the worker and the `~/get_orbit` server.
@@ -54,6 +60,8 @@ pub struct Publishers {
     pub time_series: Publisher<messages::TimeSeries>,
     /// `~/continued_branch`
     pub continued: Publisher<messages::ContinuedBranch>,
+    /// `~/critical_speeds`
+    pub critical: Publisher<super::monitor_msgs::CriticalSpeeds>,
 }
 
 /// One latched topic's publisher with its pacing (at most one message per
@@ -130,6 +138,11 @@ pub async fn worker(
             last: None,
             what: "time_series",
         },
+        critical: Paced {
+            publisher: &pubs.critical,
+            last: None,
+            what: "critical_speeds",
+        },
     };
     loop {
         let job = *jobs.borrow_and_update();
@@ -145,6 +158,7 @@ struct Outlets<'a> {
     branch: Paced<'a, messages::Branch>,
     continued: Paced<'a, messages::ContinuedBranch>,
     time_series: Paced<'a, messages::TimeSeries>,
+    critical: Paced<'a, super::monitor_msgs::CriticalSpeeds>,
 }
 
 /// One revision, steps 1–4 of the module documentation.
@@ -189,8 +203,20 @@ async fn compute(
         t0.elapsed().as_secs_f64()
     ));
 
+    let mut staged = None;
     let _done = weber_step(job, id, &h, bridge, &mut hopf_msg, log, out, points).await
-        && continued_step(job, id, &h, bridge, &mut hopf_msg, log, out, current).await
+        && continued_step(
+            job,
+            id,
+            &h,
+            bridge,
+            &mut hopf_msg,
+            log,
+            out,
+            (current, &mut staged),
+        )
+        .await
+        && critical_step(job, id, bridge, log, out, current, staged).await
         && series_step(job, &h, bridge, hopf_msg, log, out).await;
 }
 
@@ -282,7 +308,7 @@ async fn continued_step(
     hopf_msg: &mut HopfPoint,
     log: &Log,
     out: &mut Outlets<'_>,
-    current: &Shared,
+    (current, staged): (&Shared, &mut Option<Current>),
 ) -> bool {
     let superseded = |b: &Bridge| b.latest_revision() != job.revision;
     let cfg = job.config;
@@ -324,9 +350,18 @@ async fn continued_step(
         }
     };
     // get_orbit answers from this revision from now on (a failure included: it then refuses
-    // with the reason instead of answering from an older set)
-    *current.write().unwrap_or_else(|p| p.into_inner()) =
-        Some(Arc::new(Current { job, continued }));
+    // with the reason instead of answering from an older set); with a flange only once the
+    // flanged branch is there too (step 4)
+    let cur = Current {
+        job,
+        continued,
+        critical: None,
+    };
+    if super::critical::flanged(&job.config) {
+        *staged = Some(cur);
+    } else {
+        *current.write().unwrap_or_else(|p| p.into_inner()) = Some(Arc::new(cur));
+    }
     if !out.continued.publish(msg, &job, bridge, log).await
         || !out.hopf.publish(hopf_msg.clone(), &job, bridge, log).await
     {
@@ -336,7 +371,43 @@ async fn continued_step(
     true
 }
 
-/// Step 4: the time series → `~/time_series`, then `~/hopf_point` with every status.
+/// Step 4: the flanged branch and its critical speeds ([`super::critical`]) → `~/critical_speeds`;
+/// the revision's [`Current`] (`staged` by step 3 with a flange, else the one step 3 stored)
+/// gets the flanged branch; `false` if the revision was superseded.
+async fn critical_step(
+    job: Job,
+    id: ParamsId,
+    bridge: &Arc<Bridge>,
+    log: &Log,
+    out: &mut Outlets<'_>,
+    current: &Shared,
+    staged: Option<Current>,
+) -> bool {
+    let Some((critical, msg)) = super::critical::compute_step(job, id, bridge, log).await else {
+        return false;
+    };
+    let cur = match staged {
+        Some(mut c) => {
+            c.critical = Some(critical);
+            Some(c)
+        }
+        None => {
+            let prev = current.read().unwrap_or_else(|p| p.into_inner()).clone();
+            prev.filter(|p| p.job.revision == job.revision)
+                .map(|p| Current {
+                    job: p.job,
+                    continued: p.continued.clone(),
+                    critical: Some(critical),
+                })
+        }
+    };
+    if let Some(cur) = cur {
+        *current.write().unwrap_or_else(|p| p.into_inner()) = Some(Arc::new(cur));
+    }
+    out.critical.publish(msg, &job, bridge, log).await
+}
+
+/// Step 5: the time series → `~/time_series`, then `~/hopf_point` with every status.
 async fn series_step(
     job: Job,
     h: &hopf::HopfPoint,

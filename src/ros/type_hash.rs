@@ -68,6 +68,18 @@ const OWN: &[(&str, &str)] = &[
         include_str!("../../msg/msg/SpecialPoint.msg"),
     ),
     ("TimeSeries", include_str!("../../msg/msg/TimeSeries.msg")),
+    (
+        "CriticalSpeeds",
+        include_str!("../../msg/msg/CriticalSpeeds.msg"),
+    ),
+    (
+        "HuntingState",
+        include_str!("../../msg/msg/HuntingState.msg"),
+    ),
+    (
+        "LocatedPoint",
+        include_str!("../../msg/msg/LocatedPoint.msg"),
+    ),
 ];
 const OWN_SRV: &[(&str, &str)] = &[("GetOrbit", include_str!("../../msg/srv/GetOrbit.srv"))];
 const PACKAGE: &str = super::messages::PACKAGE;
@@ -91,6 +103,18 @@ const STD: &[(&str, &str)] = &[
 /// into the `share/<pkg>/{msg,srv}/*.json` of the Jazzy packages; `tests/type_hash.rs` checks
 /// each against the installed wheels).
 pub const STANDARD: &[(&str, &str)] = &[
+    (
+        "std_msgs/msg/Float64",
+        "RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a",
+    ),
+    (
+        "nav_msgs/msg/Odometry",
+        "RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0",
+    ),
+    (
+        "diagnostic_msgs/msg/DiagnosticArray",
+        "RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e",
+    ),
     (
         "rcl_interfaces/msg/Log",
         "RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac",
