@@ -2,11 +2,14 @@
 //! critical speeds (issue 11).
 //!
 //! Newton shooting with pseudo-arclength continuation in Γ, as in [`crate::continuation`], on
-//! the wheelset's vector field with its flange law ([`crate::model::flange::Flange`]) and on a step mesh that
-//! resolves the contact ([`crate::mesh`]): the mesh is built from the last accepted orbit and
-//! fixed during each Newton solve. Unknowns, scaled: `u = (s/σ, T/T0, Γ/Γ0)` with `σ` the
-//! clearance `d` (so that the approach to the flange and the run along it weigh alike in the
-//! arclength; `σ = 1` without a flange).
+//! the wheelset's vector field with its flange law ([`crate::model::flange::Flange`]) and on a
+//! step mesh that resolves the contact ([`crate::mesh`]): the mesh is built from the last
+//! accepted orbit and fixed during each Newton solve. Each solve is the one periodic-orbit
+//! problem ([`crate::periodic::OrbitProblem`] with Γ free, the mesh and the state scale) and
+//! the one corrector ([`crate::periodic::correct`]); this module keeps the remeshing loop, the
+//! step control and the location of special points. Unknowns, scaled: `u = (s/σ, T/T0, Γ/Γ0)`
+//! with `σ` the clearance `d` (so that the approach to the flange and the run along it weigh
+//! alike in the arclength; `σ = 1` without a flange).
 //!
 //! **Special points are located, not only detected**: between two branch points where a test
 //! function changes sign, the branch is followed on hyperplanes normal to their chord (with the
@@ -27,45 +30,41 @@
 
 use crate::config::BranchSettings;
 use crate::hopf::HopfPoint;
-use crate::mesh::{self, Mesh, MeshSpec};
+use crate::mesh::{Mesh, MeshSpec};
 use crate::model::flange::Flange;
 use crate::model::FromParams;
 
 use crate::model::{Mat4, State, WheelsetParams};
 use crate::ode::Wheelset;
-use crate::ode::{OdeError, Stats, System};
+use crate::ode::{OdeError, Stats};
 use crate::orbit::{floquet_multipliers, Extrema};
-use nalgebra::{SMatrix, SVector};
+use crate::periodic::{self, CorrectorError, OrbitProblem, Parameter};
+use nalgebra::{DVector, SMatrix, SVector};
 use num_complex::Complex64 as C64;
 use serde::Serialize;
 use std::fmt;
 
 type V6 = SVector<f64, 6>;
-type V5 = SVector<f64, 5>;
 type J56 = SMatrix<f64, 5, 6>;
+
+/// Most Newton iterations per solve.
+const MAX_ITERATIONS: usize = 12;
 
 /// Why a flanged-branch computation failed.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FlangeBranchError {
-    /// An integration over one period failed.
-    Integration {
+    /// A Newton solve failed: the one corrector's error (which iteration, why, at which Γ).
+    Corrector(CorrectorError),
+    /// Measuring a solved orbit's amplitudes failed (the refining integration).
+    Amplitudes {
         /// Reciprocal speed (s⁻¹).
         gamma: f64,
         /// The integrator's error.
         error: OdeError,
     },
-    /// An iterate left the domain (`T ≤ 0`, `Γ ≤ 0` or a non-finite state).
-    OutOfDomain {
-        /// Period (s).
-        period: f64,
-        /// Reciprocal speed (s⁻¹).
-        gamma: f64,
-    },
-    /// Newton's method did not converge (or its matrix was singular).
-    NotConverged {
-        /// What was being solved.
-        what: &'static str,
-        /// Forward speed of the last iterate (m/s).
+    /// The tangent system at a solved orbit was singular.
+    SingularTangent {
+        /// Forward speed of the orbit (m/s).
         speed: f64,
     },
 }
@@ -73,15 +72,12 @@ pub enum FlangeBranchError {
 impl fmt::Display for FlangeBranchError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::Integration { gamma, error } => {
-                write!(f, "integration at Gamma = {gamma:.6} 1/s: {error}")
+            Self::Corrector(e) => write!(f, "{e}"),
+            Self::Amplitudes { gamma, error } => {
+                write!(f, "amplitudes at Gamma = {gamma:.6} 1/s: {error}")
             }
-            Self::OutOfDomain { period, gamma } => write!(
-                f,
-                "left the domain: T = {period:e} s, Gamma = {gamma:e} 1/s"
-            ),
-            Self::NotConverged { what, speed } => {
-                write!(f, "{what} did not converge near V = {speed:.6} m/s")
+            Self::SingularTangent { speed } => {
+                write!(f, "singular tangent system near V = {speed:.6} m/s")
             }
         }
     }
@@ -280,8 +276,8 @@ pub struct Problem<'a> {
     pub scale: f64,
 }
 
+/// What the branch keeps of a converged orbit's evaluation.
 struct Eval {
-    g: V5,
     j: J56,
     phi: Mat4,
     extrema: Extrema,
@@ -331,81 +327,57 @@ impl<'a> Problem<'a> {
         ])
     }
 
-    fn evaluate(&self, u: &V6, mesh: &Mesh, stats: &mut Stats) -> Result<Eval, FlangeBranchError> {
-        let (s, period, gamma) = self.split(u);
-        if !(period > 0.0 && gamma > 0.0 && s.iter().all(|v| v.is_finite())) {
-            return Err(FlangeBranchError::OutOfDomain { period, gamma });
-        }
-        let sys = self.sys(gamma);
-        let mut extrema = Extrema::default();
-        extrema.start(&sys, &s);
-        let mut nodes = Vec::with_capacity(mesh.steps() + 1);
-        nodes.push((0.0, s[0]));
-        let mut t = 0.0;
-        let (x, d) =
-            mesh::integrate_sensitivity_observed(&sys, &s, period, mesh, stats, |a, b, h| {
-                extrema.step(&sys, a, b, h);
-                t += h;
-                nodes.push((t / period, b[0]));
-            })
-            .map_err(|error| FlangeBranchError::Integration { gamma, error })?;
-        if let Some(last) = nodes.last_mut() {
-            last.0 = 1.0;
-        }
-        let phi: Mat4 = d.fixed_view::<4, 4>(0, 0).into_owned();
-        let sc = self.scale;
-        let mut g = V5::zeros();
-        g.fixed_rows_mut::<4>(0).copy_from(&((x - s) / sc));
-        g[4] = u[0];
-        let mut j = J56::zeros();
-        j.fixed_view_mut::<4, 4>(0, 0)
-            .copy_from(&(phi - Mat4::identity()));
-        j.fixed_view_mut::<4, 1>(0, 4)
-            .copy_from(&(sys.f(&x) * (self.hopf.period0 / sc)));
-        j.fixed_view_mut::<4, 1>(0, 5)
-            .copy_from(&(d.column(4) * (self.hopf.gamma0 / sc)));
-        j[(4, 0)] = 1.0;
-        Ok(Eval {
-            g,
-            j,
-            phi,
-            extrema,
-            nodes,
-        })
+    /// The one periodic-orbit problem ([`OrbitProblem`]) of this branch on the fixed `mesh`: Γ
+    /// free, unknowns `(s/σ, T/T0, Γ/Γ0)`.
+    fn orbit_problem(&self, mesh: &Mesh) -> OrbitProblem<'a> {
+        OrbitProblem::new(
+            self.params,
+            self.hopf.gamma0,
+            self.hopf.period0,
+            mesh.steps(),
+        )
+        .with_free(Parameter::Gamma, self.hopf.gamma0)
+        .with_state_scale(self.scale)
+        .with_mesh(mesh.clone())
     }
 
-    /// Newton on closure + phase + `constraint`: converged when the relative closure is
-    /// ≤ 1e-12 and the update ≤ 1e-11·|u|.
+    /// Newton on closure + phase + `constraint` with the mesh fixed: the one corrector
+    /// ([`periodic::correct`]) and its convergence rule, at most [`MAX_ITERATIONS`].
     fn correct(
         &self,
-        mut v: V6,
+        v: V6,
         constraint: &Constraint,
         mesh: &Mesh,
         stats: &mut Stats,
     ) -> Result<(V6, usize, Eval, f64), FlangeBranchError> {
-        let fail = |v: &V6| FlangeBranchError::NotConverged {
-            what: "Newton shooting",
-            speed: self.params.speed_from_gamma(v[5] * self.hopf.gamma0),
+        let problem = self.orbit_problem(mesh);
+        let k = periodic::Constraint {
+            c: DVector::from_column_slice(constraint.c.as_slice()),
+            value: constraint.value,
         };
-        for it in 1..=12 {
-            let ev = self.evaluate(&v, mesh, stats)?;
-            let res = ev.g.fixed_rows::<4>(0).norm() / v.fixed_rows::<4>(0).norm();
-            let mut a = SMatrix::<f64, 6, 6>::zeros();
-            a.fixed_view_mut::<5, 6>(0, 0).copy_from(&ev.j);
-            a.set_row(5, &constraint.c.transpose());
-            let mut rhs = V6::zeros();
-            rhs.fixed_rows_mut::<5>(0).copy_from(&(-ev.g));
-            rhs[5] = constraint.value - constraint.c.dot(&v);
-            let du = a.lu().solve(&rhs).ok_or_else(|| fail(&v))?;
-            if !du.iter().all(|x| x.is_finite()) {
-                return Err(fail(&v));
-            }
-            if res <= 1e-12 && du.norm() <= 1e-11 * v.norm() {
-                return Ok((v, it, ev, res));
-            }
-            v += du;
-        }
-        Err(fail(&v))
+        let mut extrema = Extrema::default();
+        let u0 = DVector::from_column_slice(v.as_slice());
+        let sol = periodic::correct(
+            &problem,
+            u0,
+            &[k],
+            MAX_ITERATIONS,
+            Some(&mut extrema),
+            stats,
+        )
+        .map_err(FlangeBranchError::Corrector)?;
+        let ev = Eval {
+            j: J56::from_column_slice(sol.eval.jacobian.as_slice()),
+            phi: sol.eval.monodromy,
+            extrema,
+            nodes: sol.eval.nodes,
+        };
+        Ok((
+            V6::from_column_slice(sol.u.as_slice()),
+            sol.iterations,
+            ev,
+            sol.closure,
+        ))
     }
 
     /// [`Self::correct`] on `mesh`, then, if the mesh built from the converged orbit itself
@@ -453,7 +425,7 @@ impl<'a> Problem<'a> {
         let amps = ev
             .extrema
             .amplitudes(&self.sys(gamma), stats)
-            .map_err(|error| FlangeBranchError::Integration { gamma, error })?;
+            .map_err(|error| FlangeBranchError::Amplitudes { gamma, error })?;
         let multipliers = floquet_multipliers(&ev.phi);
         let b = self.params.semi_gauge;
         let pen = if self.flange.is_none() {
@@ -504,8 +476,7 @@ impl<'a> Problem<'a> {
         let (v, it, ev, res) = self.correct(u0, &Constraint { c, value: eps }, &mesh, stats)?;
         let mut t0 = V6::zeros();
         t0.fixed_rows_mut::<4>(0).copy_from(&h.p);
-        let t = Self::tangent(&ev.j, &t0).ok_or(FlangeBranchError::NotConverged {
-            what: "the tangent",
+        let t = Self::tangent(&ev.j, &t0).ok_or(FlangeBranchError::SingularTangent {
             speed: h.critical_speed,
         })?;
         self.make_point(&v, ev, t, it, res, &mesh, stats)
@@ -652,8 +623,7 @@ impl<'a> Problem<'a> {
         stats: &mut Stats,
     ) -> Result<FlangePoint, FlangeBranchError> {
         let (v, it, ev, res) = self.correct(*guess, &Constraint { c: *c, value }, mesh, stats)?;
-        let t = Self::tangent(&ev.j, orient).ok_or(FlangeBranchError::NotConverged {
-            what: "the tangent",
+        let t = Self::tangent(&ev.j, orient).ok_or(FlangeBranchError::SingularTangent {
             speed: self.params.speed_from_gamma(v[5] * self.hopf.gamma0),
         })?;
         self.make_point(&v, ev, t, it, res, mesh, stats)
@@ -828,8 +798,7 @@ impl<'a> Problem<'a> {
         let mesh = Mesh::graded(&self.flange, &point.nodes, &self.spec);
         let constraint = Constraint { c, value: ratio };
         let (v, it, ev, res, mesh) = self.correct_remeshed(point.u, &constraint, &mesh, stats)?;
-        let t = Self::tangent(&ev.j, &point.tangent).ok_or(FlangeBranchError::NotConverged {
-            what: "the tangent",
+        let t = Self::tangent(&ev.j, &point.tangent).ok_or(FlangeBranchError::SingularTangent {
             speed: self.params.speed_from_gamma(v[5] * self.hopf.gamma0),
         })?;
         self.make_point(&v, ev, t, it, res, &mesh, stats)

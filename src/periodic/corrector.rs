@@ -16,6 +16,10 @@
 //!
 //! The accepted point is the one its evaluation certifies; the final update is returned
 //! beside it for uses that want the last correction applied too.
+//!
+//! The added equations are linear ([`correct`]: pseudo-arclength, a fixed amplitude or
+//! parameter, a section) or, through [`Equations`], re-linearised by the use at every iterate
+//! ([`correct_with`]: a fold condition of a curve in two parameters).
 
 use super::orbit::Extrema;
 use super::problem::{EvalError, Evaluation, OrbitProblem};
@@ -43,6 +47,54 @@ impl Constraint {
         let mut c = DVector::zeros(dim);
         c[index] = 1.0;
         Self { c, value }
+    }
+}
+
+/// The equations a use adds to the problem's five, one per free parameter, linearised at
+/// each iterate: `c·δ = value − c·u` for each returned [`Constraint`].
+pub trait Equations {
+    /// The rows at iterate `u`, given its evaluation; may evaluate the problem again.
+    fn rows(
+        &mut self,
+        u: &DVector<f64>,
+        eval: &Evaluation,
+        stats: &mut Stats,
+    ) -> Result<&[Constraint], EquationError>;
+}
+
+/// Why a use's equations could not be formed at an iterate.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EquationError {
+    /// A further evaluation of the problem failed.
+    Evaluation(EvalError),
+    /// A linear system of the use was singular.
+    Singular,
+}
+
+impl fmt::Display for EquationError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            EquationError::Evaluation(e) => write!(f, "forming the added equations: {e}"),
+            EquationError::Singular => {
+                f.write_str("the added equations' linear system was singular")
+            }
+        }
+    }
+}
+
+impl std::error::Error for EquationError {}
+
+/// Linear equations, the same at every iterate.
+struct Fixed<'a>(&'a [Constraint]);
+
+impl Equations for Fixed<'_> {
+    fn rows(
+        &mut self,
+        _u: &DVector<f64>,
+        _eval: &Evaluation,
+        _stats: &mut Stats,
+    ) -> Result<&[Constraint], EquationError> {
+        Ok(self.0)
     }
 }
 
@@ -159,10 +211,30 @@ pub fn correct(
     u0: DVector<f64>,
     constraints: &[Constraint],
     max_iterations: usize,
-    mut extrema: Option<&mut Extrema>,
+    extrema: Option<&mut Extrema>,
     stats: &mut Stats,
 ) -> Result<Solution, CorrectorError> {
     debug_assert_eq!(constraints.len() + 5, problem.dim());
+    correct_with(
+        problem,
+        u0,
+        &mut Fixed(constraints),
+        max_iterations,
+        extrema,
+        stats,
+    )
+}
+
+/// [`correct`] with equations the use re-linearises at every iterate (`equations` gives one
+/// row per free parameter); the same convergence rule.
+pub fn correct_with(
+    problem: &OrbitProblem<'_>,
+    u0: DVector<f64>,
+    equations: &mut dyn Equations,
+    max_iterations: usize,
+    mut extrema: Option<&mut Extrema>,
+    stats: &mut Stats,
+) -> Result<Solution, CorrectorError> {
     let mut u = u0;
     let mut prev_step = f64::INFINITY;
     let mut closure = f64::NAN;
@@ -175,10 +247,18 @@ pub fn correct(
             })?;
         closure = ev.closure(&problem.state(&u));
         let gamma = problem.gamma(&u);
-        let du = newton_update(&ev, &u, constraints).ok_or(CorrectorError::Singular {
+        let singular = CorrectorError::Singular {
             iteration: it,
             gamma,
+        };
+        let rows = equations.rows(&u, &ev, stats).map_err(|e| match e {
+            EquationError::Evaluation(source) => CorrectorError::Evaluation {
+                iteration: it,
+                source,
+            },
+            EquationError::Singular => singular.clone(),
         })?;
+        let du = newton_update(&ev, &u, rows).ok_or(singular)?;
         if !du.iter().all(|x| x.is_finite()) {
             return Err(CorrectorError::NonFiniteUpdate {
                 iteration: it,

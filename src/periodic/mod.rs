@@ -18,6 +18,8 @@ pub mod orbit;
 pub mod problem;
 pub mod shooting;
 
-pub use corrector::{correct, Constraint, CorrectorError, Solution};
-pub use problem::{EvalError, Evaluation, OrbitProblem, Parameter};
+pub use corrector::{
+    correct, correct_with, Constraint, CorrectorError, EquationError, Equations, Solution,
+};
+pub use problem::{EvalError, Evaluation, ModelParameter, OrbitProblem, Parameter, ProblemField};
 pub use shooting::{orbit_at_state, shoot, solve_orbit, OrbitError, Shot};
