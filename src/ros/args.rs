@@ -1,8 +1,9 @@
 //! `--ros-args` the ROS 2 way (ros2-client does not parse them): `-p name:=value`,
-//! `--params-file FILE`, `-r __node:=NAME`, `-r __ns:=/NS`, and `ROS_DOMAIN_ID` from the
-//! environment. Parameter values and files go through [`crate::params_file`], the same parser as
+//! `--params-file FILE`, `-r __node:=NAME`, `-r __ns:=/NS`, topic and service remapping
+//! `-r FROM:=TO` ([`super::names`]), and `ROS_DOMAIN_ID` from the environment. Parameter values and files go through [`crate::params_file`], the same parser as
 //! the CLI's `--params` and `-p`.
 
+use super::names::{self, NameError, Remap, RemapRule, Resolver};
 use crate::config::Config;
 use crate::params_file::{self, Builder, ParamValue, USE_SIM_TIME};
 use std::fmt;
@@ -29,6 +30,9 @@ pub struct RosArgs {
     pub namespace: String,
     /// Parameter sources in order.
     pub params: Vec<ParamSource>,
+    /// Topic and service remap rules (`-r FROM:=TO`), in command-line order (the first match
+    /// wins).
+    pub remaps: Vec<RemapRule>,
     /// Flags that rcl knows and this node accepts but ignores (`--log-level …`, `--enclave …`),
     /// to report once at start-up.
     pub ignored: Vec<String>,
@@ -40,6 +44,7 @@ impl Default for RosArgs {
             node_name: DEFAULT_NODE_NAME.into(),
             namespace: "/".into(),
             params: Vec::new(),
+            remaps: Vec::new(),
             ignored: Vec::new(),
         }
     }
@@ -54,8 +59,8 @@ pub enum ArgsError {
     MissingValue(&'static str),
     /// `-p` without `name:=value`.
     BadParam(String),
-    /// `-r` that is not `from:=to`, or remaps something other than `__node`/`__ns`.
-    BadRemap(String),
+    /// `-r` that is not a remap rule.
+    BadRemap(NameError),
     /// A node name or namespace ROS would reject.
     BadName(String),
     /// A flag of `--ros-args` this node does not know.
@@ -69,16 +74,13 @@ impl fmt::Display for ArgsError {
         match self {
             ArgsError::Unexpected(a) => write!(
                 f,
-                "unexpected argument `{a}` (the node takes only `--ros-args -p NAME:=VALUE --params-file FILE -r __node:=NAME -r __ns:=/NS`)"
+                "unexpected argument `{a}` (the node takes only `--ros-args -p NAME:=VALUE --params-file FILE -r FROM:=TO -r __node:=NAME -r __ns:=/NS`)"
             ),
             ArgsError::MissingValue(flag) => write!(f, "`{flag}` needs a value"),
             ArgsError::BadParam(a) => {
                 write!(f, "`-p {a}`: expected NAME:=VALUE (e.g. `-p h3:=10.35`)")
             }
-            ArgsError::BadRemap(a) => write!(
-                f,
-                "`-r {a}`: only `__node:=NAME` and `__ns:=/NAMESPACE` can be remapped (topic remapping is not supported)"
-            ),
+            ArgsError::BadRemap(e) => write!(f, "{e}"),
             ArgsError::BadName(e) => write!(f, "{e}"),
             ArgsError::UnknownFlag(a) => write!(f, "unknown --ros-args flag `{a}`"),
             ArgsError::BadDomainId(v) => write!(
@@ -128,6 +130,7 @@ where
 {
     let args: Vec<String> = args.into_iter().map(|s| s.as_ref().to_string()).collect();
     let mut out = RosArgs::default();
+    let mut renamed = Renamed::default();
     let mut in_ros = false;
     let mut i = 0;
     let value = |i: &mut usize, flag: &'static str| -> Result<String, ArgsError> {
@@ -160,19 +163,7 @@ where
                 .push(ParamSource::File(value(&mut i, "--params-file")?.into()));
         } else if a == "-r" || a == "--remap" {
             let v = value(&mut i, "-r")?;
-            // `node_name:__node:=x` targets one node of a process; this process has one node.
-            let rule = match v.split_once(':') {
-                Some((_, rest)) if rest.starts_with("__") && !v.starts_with("__") => rest,
-                _ => v.as_str(),
-            };
-            match rule.split_once(":=") {
-                Some(("__node" | "__name", to)) => {
-                    check_base_name("node name", to)?;
-                    out.node_name = to.to_string();
-                }
-                Some(("__ns", to)) => out.namespace = normalise_namespace(to)?,
-                _ => return Err(ArgsError::BadRemap(v.clone())),
-            }
+            remap(&mut out, &mut renamed, &v)?;
         } else if a == "--log-level" || a == "-e" || a == "--enclave" {
             let v = value(
                 &mut i,
@@ -199,6 +190,47 @@ where
         i += 1;
     }
     Ok(out)
+}
+
+/// Which of `__node` / `__ns` a rule has set already: as in rcl, the first rule that applies
+/// wins.
+#[derive(Default)]
+struct Renamed {
+    node: bool,
+    namespace: bool,
+}
+
+/// Applies one `-r` argument. `NODE:__node:=…` and `NODE:__ns:=…` apply only if NODE is this
+/// node's default name (rcl compares with the name the node was created with); a name rule
+/// is kept for the [`Resolver`] (its `NODE:` is compared with the final name there).
+fn remap(out: &mut RosArgs, renamed: &mut Renamed, v: &str) -> Result<(), ArgsError> {
+    let for_us = |n: &Option<String>| n.as_deref().is_none_or(|n| n == DEFAULT_NODE_NAME);
+    match names::parse_rule(v).map_err(ArgsError::BadRemap)? {
+        Remap::NodeName { node, name } => {
+            check_base_name("node name", &name)?;
+            if for_us(&node) && !renamed.node {
+                out.node_name = name;
+                renamed.node = true;
+            }
+        }
+        Remap::Namespace { node, namespace } => {
+            let ns = normalise_namespace(&namespace)?;
+            if for_us(&node) && !renamed.namespace {
+                out.namespace = ns;
+                renamed.namespace = true;
+            }
+        }
+        Remap::Name(rule) => out.remaps.push(rule),
+    }
+    Ok(())
+}
+
+impl RosArgs {
+    /// The name resolver of the node these arguments describe: its final name and namespace
+    /// and its remap rules.
+    pub fn resolver(&self) -> Resolver {
+        Resolver::new(&self.node_name, &self.namespace, self.remaps.clone())
+    }
 }
 
 /// The DDS domain from the value of `ROS_DOMAIN_ID` (unset or empty: 0, as in rcl).
@@ -361,6 +393,41 @@ mod tests {
     }
 
     #[test]
+    fn the_first_rename_wins_and_rules_for_other_nodes_do_not_apply() {
+        // as rclpy Jazzy: `-r __node:=a -r __node:=b` names the node `a`; `other:__node:=a`
+        // leaves `hopf_wheelset` alone
+        let a = parse(["--ros-args", "-r", "__node:=a", "-r", "__node:=b"]).unwrap();
+        assert_eq!(a.node_name, "a");
+        let a = parse([
+            "--ros-args",
+            "-r",
+            "other:__node:=a",
+            "-r",
+            "other:__ns:=/x",
+        ])
+        .unwrap();
+        assert_eq!(
+            (a.node_name.as_str(), a.namespace.as_str()),
+            ("hopf_wheelset", "/")
+        );
+        let a = parse([
+            "--ros-args",
+            "-r",
+            "~/hopf_point:=/rig/hopf",
+            "--remap",
+            "front:branch:=b",
+            "-r",
+            "__node:=front",
+        ])
+        .unwrap();
+        assert_eq!(a.remaps.len(), 2);
+        let r = a.resolver();
+        assert_eq!(r.topic("~/hopf_point").unwrap(), "/rig/hopf");
+        assert_eq!(r.topic("branch").unwrap(), "/b");
+        assert_eq!(r.topic("~/branch").unwrap(), "/front/branch");
+    }
+
+    #[test]
     fn ros_args_can_be_closed_and_reopened_and_known_flags_ignored() {
         let a = parse([
             "--ros-args",
@@ -389,7 +456,7 @@ mod tests {
             ArgsError::BadParam(_)
         ));
         assert!(matches!(
-            e(&["--ros-args", "-r", "chatter:=foo"]),
+            e(&["--ros-args", "-r", "chatter"]),
             ArgsError::BadRemap(_)
         ));
         assert!(matches!(
@@ -404,9 +471,9 @@ mod tests {
             e(&["--ros-args", "--frobnicate"]),
             ArgsError::UnknownFlag(_)
         ));
-        assert!(e(&["--ros-args", "-r", "x:=y"])
+        assert!(e(&["--ros-args", "-r", "x:=9y"])
             .to_string()
-            .contains("only `__node"));
+            .starts_with("remap rule `-r x:=9y`: TO component `9y` starts with a digit"));
     }
 
     #[test]

@@ -5,6 +5,7 @@
 //! - [`duplicate`]: refusing to start beside a node of the same name;
 //! - [`log`]: the node's logger (`/rosout` and stderr);
 //! - [`messages`]: serde mirrors of `msg/` (`hopf_wheelset_msgs`);
+//! - [`names`]: every topic, service and action name, expanded and remapped as rcl does;
 //! - [`params`]: the parameter bridge (ROS parameters ↔ [`crate::config::Config`]);
 //! - [`param_services`]: the six `rcl_interfaces` parameter services, served by the node;
 //! - [`node`]: publishers, the service, and the computation worker;
@@ -19,6 +20,7 @@ pub mod args;
 pub mod duplicate;
 pub mod log;
 pub mod messages;
+pub mod names;
 pub mod node;
 pub mod param_services;
 pub mod params;

@@ -22,6 +22,7 @@
 use super::args::{self, RosArgs};
 use super::duplicate;
 use super::messages::{self, BranchPoint, GetOrbitRequest, GetOrbitResponse, PACKAGE};
+use super::names::Resolver;
 use super::param_services;
 use super::params::{self, Bridge};
 use super::results;
@@ -30,8 +31,8 @@ use crate::config::Config;
 use crate::hopf;
 use ros2_client::qos::{Durability, History};
 use ros2_client::{
-    Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher,
-    QosProfile, Server, ServiceMapping, ServiceTypeName,
+    Context, ContextOptions, MessageTypeName, Node, NodeName, NodeOptions, Publisher, QosProfile,
+    Server, ServiceMapping, ServiceTypeName,
 };
 use std::sync::{Arc, RwLock};
 use std::time::Duration;
@@ -142,10 +143,10 @@ async fn run(
             "`{i}`: accepted but not supported by this node; ignored"
         ));
     }
-    let private = private_namespace(&ros);
-    let endpoints = create_endpoints(&mut node, &private)?;
-    let fq_name = node.fully_qualified_name();
-    let param_servers = param_services::create(&mut node, &fq_name, service_qos(), reply_qos())?;
+    // every topic, service and action name of the node is made by this resolver (remapping)
+    let names = ros.resolver();
+    let endpoints = create_endpoints(&mut node, &names)?;
+    let param_servers = param_services::create(&mut node, &names, service_qos(), reply_qos())?;
     let node = Arc::new(node);
     let warn = log.clone();
     param_services::spawn(
@@ -156,8 +157,9 @@ async fn run(
         &Drain(log.clone()),
     );
     log.info(&format!(
-        "node {} on ROS_DOMAIN_ID {domain}: publishing {private}/{{hopf_point,branch,branch_point,time_series,continued_branch}}, serving {private}/get_orbit",
-        node.fully_qualified_name()
+        "node {} on ROS_DOMAIN_ID {domain}: {}",
+        node.fully_qualified_name(),
+        endpoints.names
     ));
     spawn_computation(endpoints, jobs, &bridge, &log);
     let refused =
@@ -215,13 +217,13 @@ struct Endpoints {
     results: results::Publishers,
     points: Publisher<BranchPoint>,
     get_orbit: Server<GetOrbitRequest, GetOrbitResponse>,
+    /// "publishing …, serving …" with the resolved names, for the start-up log line.
+    names: String,
 }
 
-/// Creates the publishers and the `~/get_orbit` server under the private namespace `private`.
-fn create_endpoints(node: &mut Node, private: &str) -> Result<Endpoints, String> {
-    let topic_name = |base: &str| {
-        Name::new(private, base).map_err(|e| format!("topic name {private}/{base}: {e:?}"))
-    };
+/// Creates the publishers and the `~/get_orbit` server, named through `names`.
+fn create_endpoints(node: &mut Node, names: &Resolver) -> Result<Endpoints, String> {
+    let topic_name = |base: &str| names.topic_name(base).map_err(|e| e.to_string());
     macro_rules! publisher {
         ($base:literal, $ty:literal, $qos:expr) => {{
             let qos = $qos;
@@ -237,25 +239,37 @@ fn create_endpoints(node: &mut Node, private: &str) -> Result<Endpoints, String>
         }};
     }
     let results = results::Publishers {
-        hopf: publisher!("hopf_point", "HopfPoint", latched_qos()),
-        branch: publisher!("branch", "Branch", latched_qos()),
-        time_series: publisher!("time_series", "TimeSeries", latched_qos()),
-        continued: publisher!("continued_branch", "ContinuedBranch", latched_qos()),
+        hopf: publisher!("~/hopf_point", "HopfPoint", latched_qos()),
+        branch: publisher!("~/branch", "Branch", latched_qos()),
+        time_series: publisher!("~/time_series", "TimeSeries", latched_qos()),
+        continued: publisher!("~/continued_branch", "ContinuedBranch", latched_qos()),
     };
-    let points: Publisher<BranchPoint> = publisher!("branch_point", "BranchPoint", stream_qos());
+    let points: Publisher<BranchPoint> = publisher!("~/branch_point", "BranchPoint", stream_qos());
+    let service_name = names
+        .service_name("~/get_orbit")
+        .map_err(|e| e.to_string())?;
     let get_orbit = node
         .create_server(
             ServiceMapping::Enhanced,
-            &topic_name("get_orbit")?,
+            &service_name,
             &ServiceTypeName::new(PACKAGE, "GetOrbit"),
             service_qos(),
             reply_qos(),
         )
         .map_err(|e| format!("service get_orbit: {e:?}"))?;
+    let topics = [
+        "~/hopf_point",
+        "~/branch",
+        "~/branch_point",
+        "~/time_series",
+        "~/continued_branch",
+    ]
+    .map(|t| names.topic(t).unwrap_or_default());
     Ok(Endpoints {
         results,
         points,
         get_orbit,
+        names: format!("publishing {}, serving {service_name}", topics.join(", ")),
     })
 }
 

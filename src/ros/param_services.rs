@@ -27,9 +27,7 @@ use ros2_client::rcl_interfaces::{
     SetParametersRequest, SetParametersResponse,
 };
 use ros2_client::ServiceTypeName;
-use ros2_client::{
-    Message, Name, Node, Parameter, ParameterValue, QosProfile, Server, ServiceMapping,
-};
+use ros2_client::{Message, Node, Parameter, ParameterValue, QosProfile, Server, ServiceMapping};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 /// How the node serves one service: takes its requests out of the DDS reader as they arrive
@@ -62,18 +60,20 @@ pub struct ParamServers {
     describe: Server<DescribeParametersRequest, DescribeParametersResponse>,
 }
 
-/// Creates the six servers under the node's fully qualified name `fq_name` (`/ns/node`), with
-/// rmw_fastrtps' service mapping, the node's request QoS `qos` and reply QoS `reply_qos`.
+/// Creates the six servers `~/get_parameters` … (`/ns/node/get_parameters`, remapped as rcl
+/// remaps them) named through `names`, with rmw_fastrtps' service mapping, the node's request
+/// QoS `qos` and reply QoS `reply_qos`.
 pub fn create(
     node: &mut Node,
-    fq_name: &str,
+    names: &super::names::Resolver,
     qos: QosProfile,
     reply_qos: QosProfile,
 ) -> Result<ParamServers, String> {
     macro_rules! server {
         ($name:literal, $ty:literal) => {{
-            let name =
-                Name::new(fq_name, $name).map_err(|e| format!("{fq_name}/{}: {e:?}", $name))?;
+            let name = names
+                .service_name(concat!("~/", $name))
+                .map_err(|e| e.to_string())?;
             node.create_server(
                 ServiceMapping::Enhanced,
                 &name,

@@ -1,0 +1,314 @@
+//! The node's names and graph conventions against a real rclpy Jazzy + Fast DDS peer
+//! (`tests/peer/graph_peer.py`): topic and service remapping as rcl does it, and what
+//! `ros2 node info` / `ros2 topic info -v` show for the node.
+//!
+//! Like the other interop tests these run only inside a loopback-only network namespace
+//! (`scripts/netns-run.sh cargo test --release --offline --test ros_graph`); each test uses its
+//! own `ROS_DOMAIN_ID` (120-129).
+#![cfg(feature = "ros")]
+
+mod common;
+
+use common::*;
+use hopf_wheelset::ros::args;
+use hopf_wheelset::ros::names::Resolver;
+use serde_json::{json, Value};
+use std::process::{Command, Stdio};
+
+/// Runs `graph_peer.py ARGS` on `domain`; its JSON.
+fn graph_peer(domain: u16, args: &[&str]) -> Result<Value, String> {
+    let out = Command::new("bash")
+        .arg("-c")
+        .arg(r#". "$0" && exec timeout 200 python "$@""#)
+        .arg(root().join(".peer/env.sh"))
+        .arg(root().join("tests/peer/graph_peer.py"))
+        .arg("--timeout")
+        .arg(TIMEOUT.as_secs().to_string())
+        .args(args)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdin(Stdio::null())
+        .output()
+        .expect("start the rclpy graph peer");
+    if !out.status.success() {
+        return Err(format!(
+            "graph_peer {args:?} failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        ));
+    }
+    serde_json::from_slice(&out.stdout).map_err(|e| {
+        format!(
+            "graph_peer printed no JSON ({e}): {}",
+            String::from_utf8_lossy(&out.stdout)
+        )
+    })
+}
+
+/// One resolution case: node name, namespace, `-r` rules, topic names, service names.
+type Case = (
+    &'static str,
+    &'static str,
+    &'static [&'static str],
+    &'static [&'static str],
+    &'static [&'static str],
+);
+
+const TOPICS: &[&str] = &[
+    "~/hopf_point",
+    "~/branch",
+    "branch",
+    "/branch",
+    "~/get_orbit",
+    "rel",
+    "~/x",
+    "hopf_wheelset/branch",
+];
+const SERVICES: &[&str] = &["~/get_orbit", "~/get_parameters", "~/x"];
+
+const CASES: &[Case] = &[
+    ("hopf_wheelset", "/", &[], TOPICS, SERVICES),
+    (
+        "hopf_wheelset",
+        "/",
+        &["~/hopf_point:=/rig/hopf"],
+        TOPICS,
+        SERVICES,
+    ),
+    // relative FROM: matches NS/branch, not the node's ~/branch
+    (
+        "hopf_wheelset",
+        "/",
+        &["branch:=/x/branch"],
+        TOPICS,
+        SERVICES,
+    ),
+    (
+        "hopf_wheelset",
+        "/rig",
+        &[
+            "hopf_wheelset/branch:=/x/branch",
+            "~/hopf_point:=hopf",
+            "branch:=/nope",
+        ],
+        TOPICS,
+        SERVICES,
+    ),
+    // node-specific rules compare the final node name; the first match wins
+    (
+        "front",
+        "/rig",
+        &[
+            "hopf_wheelset:~/branch:=z",
+            "front:~/branch:=b",
+            "/rig/front/branch:=c",
+        ],
+        TOPICS,
+        SERVICES,
+    ),
+    (
+        "hopf_wheelset",
+        "/",
+        &[
+            "rostopic://~/get_orbit:=/t",
+            "rosservice://~/get_parameters:=/p",
+            "~/get_orbit:=o",
+        ],
+        TOPICS,
+        SERVICES,
+    ),
+    (
+        "hopf_wheelset",
+        "/a/b",
+        &["~/x:=~/y/z", "rel:=/abs", "/a/b/hopf_wheelset/branch:=c/d"],
+        TOPICS,
+        SERVICES,
+    ),
+];
+
+/// Rules rcl refuses (and so must the node).
+const BAD_RULES: &[&str] = &[
+    "foo",
+    "*:=x",
+    "branch:=~",
+    "~:=x",
+    "branch:=9x",
+    "branch:=a//b",
+    "branch:=",
+    "branch:=/a/",
+    "a__b:=c",
+    "branch:={node}/x",
+];
+
+#[test]
+fn remap_rules_resolve_as_rclpy_resolves_them() {
+    if !ready("remap_rules_resolve_as_rclpy_resolves_them") {
+        return;
+    }
+    let mut cases: Vec<Value> = CASES
+        .iter()
+        .map(|(node, ns, rules, topics, services)| {
+            json!({"node": node, "ns": ns, "rules": rules, "topics": topics, "services": services})
+        })
+        .collect();
+    for bad in BAD_RULES {
+        cases.push(json!({"node": "hopf_wheelset", "ns": "/", "rules": [bad], "topics": [], "services": []}));
+    }
+    let got = graph_peer(120, &["resolve", &Value::Array(cases).to_string()]).unwrap();
+    let got = got.as_array().unwrap();
+    let mut compared = 0;
+    for (i, (node, ns, rules, topics, services)) in CASES.iter().enumerate() {
+        let rclpy = &got[i];
+        assert!(
+            rclpy.get("error").is_none(),
+            "rclpy refused {rules:?}: {rclpy}"
+        );
+        let mut argv = vec!["--ros-args"];
+        for r in rules.iter() {
+            argv.extend(["-r", r]);
+        }
+        let parsed = args::parse(&argv).unwrap_or_else(|e| panic!("{rules:?}: {e}"));
+        let names = Resolver::new(node, ns, parsed.remaps);
+        for t in topics.iter() {
+            let want = rclpy["topics"][t]
+                .as_str()
+                .unwrap_or_else(|| panic!("{rclpy}"));
+            assert_eq!(
+                names.topic(t).unwrap(),
+                want,
+                "topic {t} of /{node} in {ns} with {rules:?}"
+            );
+            compared += 1;
+        }
+        for s in services.iter() {
+            let want = rclpy["services"][s].as_str().unwrap();
+            assert_eq!(
+                names.service(s).unwrap(),
+                want,
+                "service {s} of /{node} in {ns} with {rules:?}"
+            );
+            compared += 1;
+        }
+    }
+    for (j, bad) in BAD_RULES.iter().enumerate() {
+        let rclpy = &got[CASES.len() + j];
+        assert!(
+            rclpy.get("error").is_some(),
+            "rclpy accepted `-r {bad}`: {rclpy}"
+        );
+        let e = args::parse(["--ros-args", "-r", bad])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(&format!("`-r {bad}`")), "{e}");
+    }
+    assert_eq!(compared, CASES.len() * (TOPICS.len() + SERVICES.len()));
+}
+
+#[test]
+fn remapped_topics_and_services_carry_the_data_and_show_in_the_nodes_graph() {
+    if !ready("remapped_topics_and_services") {
+        return;
+    }
+    let node = NodeProc::start(
+        121,
+        &[
+            "-r",
+            "__ns:=/rig",
+            "-r",
+            "~/hopf_point:=hopf",
+            "--remap",
+            "hopf_wheelset/branch:=/x/branch",
+            "-r",
+            "branch:=/nope",
+            "-r",
+            "rosservice://~/get_orbit:=/rig/orbit",
+        ],
+    );
+    let line = node.wait_log("publishing ");
+    assert!(
+        line.contains("/rig/hopf, /x/branch, /rig/hopf_wheelset/branch_point")
+            && line.contains("serving /rig/orbit"),
+        "{line}"
+    );
+    node.wait_log("parameter revision 0: continued branch");
+    let got = graph_peer(
+        121,
+        &[
+            "endpoints",
+            "/rig/hopf_wheelset",
+            "--pub",
+            "/rig/hopf",
+            "--pub",
+            "/x/branch",
+            "--srv",
+            "/rig/orbit",
+            "--take",
+            "/rig/hopf:HopfPoint",
+            "--take",
+            "/x/branch:Branch",
+            "--orbit",
+            "/rig/orbit",
+        ],
+    )
+    .unwrap_or_else(|e| panic!("{e}\nnode log:\n{}", node.log()));
+    // what `ros2 node info /rig/hopf_wheelset` lists
+    let pubs = got["publishers"].as_object().unwrap();
+    for t in [
+        "/rig/hopf",
+        "/x/branch",
+        "/rig/hopf_wheelset/branch_point",
+        "/rig/hopf_wheelset/time_series",
+        "/rig/hopf_wheelset/continued_branch",
+    ] {
+        assert!(pubs.contains_key(t), "{t} not published: {pubs:?}");
+    }
+    for t in [
+        "/rig/hopf_wheelset/hopf_point",
+        "/rig/hopf_wheelset/branch",
+        "/nope",
+    ] {
+        assert!(!pubs.contains_key(t), "{t} still published: {pubs:?}");
+    }
+    assert_eq!(
+        pubs["/rig/hopf"],
+        json!(["hopf_wheelset_msgs/msg/HopfPoint"])
+    );
+    let srvs = got["services"].as_object().unwrap();
+    assert!(srvs.contains_key("/rig/orbit"), "{srvs:?}");
+    assert!(
+        !srvs.contains_key("/rig/hopf_wheelset/get_orbit"),
+        "{srvs:?}"
+    );
+    // the parameter services stay at ~/ (no rule names them)
+    assert!(
+        srvs.contains_key("/rig/hopf_wheelset/get_parameters"),
+        "{srvs:?}"
+    );
+    // and the data flows on the remapped names
+    assert_eq!(got["taken"]["/rig/hopf"]["parameters_revision"], 0);
+    assert_eq!(got["taken"]["/x/branch"]["parameters_revision"], 0);
+    assert_eq!(got["orbit"]["success"], true, "{}", got["orbit"]);
+    assert_eq!(got["orbit"]["orbits"], 1);
+}
+
+#[test]
+fn a_bad_remap_rule_stops_the_node_naming_the_rule_and_the_reason() {
+    // refused while parsing the command line, before any DDS participant exists
+    for (rule, why) in [
+        ("foo", "no `:=`"),
+        ("~/hopf_point:=9lives", "starts with a digit"),
+        ("*:=x", "wildcard `*` is not supported"),
+        ("branch:=a//b", "empty name component"),
+    ] {
+        let out = Command::new(BIN)
+            .args(["node", "--ros-args", "-r", rule])
+            .stdin(Stdio::null())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "-r {rule}: {err}");
+        assert!(
+            err.contains(&format!("remap rule `-r {rule}`")) && err.contains(why),
+            "-r {rule}: {err}"
+        );
+    }
+}
+
