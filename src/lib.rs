@@ -20,6 +20,7 @@
 //! - [`model::flange`]: the flange contact force φ(z) of issue 11 (a force law of the model);
 //! - [`mesh`]: step meshes that resolve the flange contact, fixed per Newton solve;
 //! - [`flange_branch`]: the flanged branch, located folds and multiplier crossings, critical speeds;
+//! - [`chart`]: stability charts: the Hopf curve in one parameter, Bautin points, critical speeds;
 //! - [`simulate`]: direct simulation (time series);
 //! - [`parallel`]: independent cases on the free cores.
 
@@ -28,6 +29,7 @@
 #![warn(missing_docs)]
 
 pub mod branch;
+pub mod chart;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod config;

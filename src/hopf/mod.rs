@@ -23,7 +23,7 @@ mod normal_form;
 
 pub use closed_forms::{alpha_prime_closed_form, ClosedForms};
 pub use eigen::refine_eigenpair;
-pub use normal_form::first_lyapunov;
+pub use normal_form::{first_lyapunov, second_lyapunov, SecondLyapunov};
 
 use crate::model::{ForceLaw, Mat4, VectorField, WheelsetParams};
 use nalgebra::{Matrix4, SVector, Vector4};
@@ -179,7 +179,21 @@ pub fn analyse_field<L: ForceLaw>(
     field: &VectorField<L>,
 ) -> Result<HopfPoint, HopfError> {
     let (gmid, lam, v0) = bracket_crossing(field)?;
-    let (gamma0, beta, v) = eigen::bordered_hopf_newton(field, gmid, lam.im, &v0)?;
+    analyse_from(p, field, gmid, lam.im, &v0)
+}
+
+/// [`analyse_field`] from a given start `(Γ, β, v)` instead of the scan of the spectrum: Newton
+/// on the bordered eigen-system from `Γ` (s⁻¹), `β` (rad/s) and the eigenvector guess `v`,
+/// then everything else as in [`analyse`]. The corrector of a continuation of Hopf points
+/// ([`crate::chart`]): the start is the predictor from the previous point.
+pub fn analyse_from<L: ForceLaw>(
+    p: &WheelsetParams,
+    field: &VectorField<L>,
+    gamma: f64,
+    beta: f64,
+    v0: &CVec4,
+) -> Result<HopfPoint, HopfError> {
+    let (gamma0, beta, v) = eigen::bordered_hopf_newton(field, gamma, beta, v0)?;
     if !(gamma0 > 0.0 && beta > 0.0) {
         return Err(HopfError::NotConverged(format!(
             "Newton converged to Gamma0 = {gamma0:e}, beta = {beta:e}"

@@ -1,0 +1,391 @@
+//! Stability charts (issue 12): the linear and nonlinear critical speeds against one model
+//! parameter, by two-parameter continuation.
+//!
+//! - [`hopf_curve`]: the Hopf curve (V0, Γ0, T0, l1, criterion (64)) continued in the parameter,
+//!   with its Bautin points (`l1 = 0`) located and their second Lyapunov coefficient;
+//! - [`compute_chart`]: the chart at the requested sample values, with progress and cancel per
+//!   continuation step (a partial chart on cancel); [`validate_request`]: the cheap checks of a
+//!   request (for accepting a goal).
+//!
+//! The regime at a parameter value: **supercritical** (`l1 < 0`: the straight run is stable
+//! below V0, hunting above: both critical speeds are V0), **subcritical with a fold**
+//! (`l1 > 0` and a fold of cycles below V0: bistable between the fold speed, the nonlinear
+//! critical speed, and V0), **subcritical** without a known fold (hunting may start below V0;
+//! no nonlinear critical speed is known), **degenerate** (`l1 = 0`, a Bautin point).
+
+pub mod hopf_curve;
+
+pub use hopf_curve::{BautinPoint, CurveEnd, HopfCurve, HopfCurvePoint};
+
+use crate::config::{self, Group, ParamError, ParamKind, ParamSpec};
+use crate::control::Control;
+use crate::hopf::HopfError;
+use crate::model::{Readable, WheelsetParams};
+use serde::{Serialize, Serializer};
+use std::fmt;
+
+/// Most sample points of one chart.
+pub const MAX_CHART_POINTS: usize = 1000;
+/// Fewest sample points of one chart.
+pub const MIN_CHART_POINTS: usize = 2;
+
+/// Serialises a value by its `Display` text (errors in JSON).
+pub fn serialize_display<T: fmt::Display, S: Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(v)
+}
+
+/// What to chart.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChartRequest {
+    /// Any real wheelset parameter by its [`config::PARAMS`] name (`p3`, `h3`, `a`, ...).
+    pub parameter: String,
+    /// First value of the range (the parameter's unit, see [`config::PARAMS`]).
+    pub from: f64,
+    /// Last value of the range (the parameter's unit); `to < from` runs downwards.
+    pub to: f64,
+    /// Sample values reported, `MIN_CHART_POINTS..=MAX_CHART_POINTS`, ends included.
+    pub points: usize,
+    /// Logarithmic spacing of the samples (requires `from, to > 0`).
+    pub log: bool,
+}
+
+impl ChartRequest {
+    /// The sample values: `from` to `to` evenly spaced (or geometrically with `log`), ends exact.
+    pub fn samples(&self) -> Vec<f64> {
+        let n = self.points;
+        (0..n)
+            .map(|j| {
+                let t = j as f64 / (n - 1) as f64;
+                if j == n - 1 {
+                    self.to
+                } else if self.log {
+                    self.from * (self.to / self.from).powf(t)
+                } else {
+                    self.from + (self.to - self.from) * t
+                }
+            })
+            .collect()
+    }
+}
+
+/// The phase a chart computation is in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ChartPhase {
+    /// Continuing the Hopf curve.
+    HopfCurve,
+    /// Continuing the fold-of-cycles curve.
+    FoldCurve,
+    /// Finished (or cancelled).
+    Done,
+}
+
+impl fmt::Display for ChartPhase {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::HopfCurve => "hopf_curve",
+            Self::FoldCurve => "fold_curve",
+            Self::Done => "done",
+        })
+    }
+}
+
+/// The stability regime at one parameter value (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Regime {
+    /// `l1 < 0`, no fold below V0: stable below V0, hunting above.
+    Supercritical,
+    /// `l1 > 0` and a fold of cycles below V0: bistable between the fold speed and V0.
+    SubcriticalWithFold,
+    /// `l1 > 0`, no fold of cycles known below V0.
+    Subcritical,
+    /// `l1 = 0` exactly (a Bautin point).
+    Degenerate,
+}
+
+/// One row of the chart at a sample value.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChartPoint {
+    /// The parameter's value (its unit).
+    pub parameter_value: f64,
+    /// Linear critical speed V0 (m/s).
+    pub linear_critical_speed: f64,
+    /// Nonlinear critical speed (m/s): the lowest speed with a stable hunting orbit; V0 when
+    /// supercritical, the fold speed when a fold of cycles lies below V0, `None` when unknown.
+    pub nonlinear_critical_speed: Option<f64>,
+    /// `[nonlinear, linear]` (m/s) where both the straight run and hunting are stable.
+    pub bistable_range: Option<[f64; 2]>,
+    /// First Lyapunov coefficient l1 (dimensionless).
+    pub first_lyapunov: f64,
+    /// The regime.
+    pub regime: Regime,
+}
+
+impl ChartPoint {
+    /// The row from the Hopf curve alone (no fold known).
+    pub fn from_hopf(pt: &HopfCurvePoint) -> Self {
+        let l1 = pt.first_lyapunov;
+        let (regime, nonlinear) = if l1 < 0.0 {
+            (Regime::Supercritical, Some(pt.critical_speed))
+        } else if l1 > 0.0 {
+            (Regime::Subcritical, None)
+        } else {
+            (Regime::Degenerate, Some(pt.critical_speed))
+        };
+        Self {
+            parameter_value: pt.parameter_value,
+            linear_critical_speed: pt.critical_speed,
+            nonlinear_critical_speed: nonlinear,
+            bistable_range: None,
+            first_lyapunov: l1,
+            regime,
+        }
+    }
+}
+
+/// Progress of a chart computation, reported at least once per continuation step.
+#[derive(Debug, Clone, Copy)]
+pub struct ChartProgress<'a> {
+    /// Current phase.
+    pub phase: ChartPhase,
+    /// Sample values done in this phase.
+    pub points_done: usize,
+    /// Sample values in all.
+    pub points_total: usize,
+    /// The latest chart row, if one is done.
+    pub latest: Option<&'a ChartPoint>,
+}
+
+/// Where and why the fold-of-cycles curve is not (yet) part of the chart.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FoldCurveEnd {
+    /// This build has no fold-of-cycles continuation: the chart holds the Hopf curve and the
+    /// Bautin points only, and no nonlinear critical speed on the subcritical side.
+    NotComputed,
+}
+
+/// The chart.
+#[derive(Debug, Clone, Serialize)]
+pub struct Chart {
+    /// What was asked.
+    pub request: ChartRequest,
+    /// The Hopf curve (every accepted continuation point, samples marked).
+    pub hopf_curve: Vec<HopfCurvePoint>,
+    /// Why the Hopf curve ended.
+    pub hopf_curve_end: CurveEnd,
+    /// Bautin points on the Hopf curve.
+    pub bautin_points: Vec<BautinPoint>,
+    /// Where and why the fold curve ends (or why it is missing).
+    pub fold_curve_ends: Vec<FoldCurveEnd>,
+    /// The chart at the sample values (as many as were reached).
+    pub points: Vec<ChartPoint>,
+    /// `false` when cancelled: a partial chart.
+    pub complete: bool,
+}
+
+/// Why a range is refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RangeRule {
+    /// An end is NaN or infinite.
+    NotFinite,
+    /// `from == to`: an empty range.
+    Empty,
+    /// A log range with an end ≤ 0.
+    LogNonPositive,
+}
+
+/// Why a chart could not be computed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ChartError {
+    /// No real wheelset parameter of that name.
+    UnknownParameter {
+        /// The name given.
+        name: String,
+    },
+    /// The range breaks a rule.
+    BadRange {
+        /// First value given.
+        from: f64,
+        /// Last value given.
+        to: f64,
+        /// The rule.
+        rule: RangeRule,
+    },
+    /// More sample values than [`MAX_CHART_POINTS`].
+    TooManyPoints {
+        /// The number given.
+        points: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// Fewer sample values than [`MIN_CHART_POINTS`].
+    TooFewPoints {
+        /// The number given.
+        points: usize,
+        /// The limit.
+        min: usize,
+    },
+    /// The base parameter set, or the set at an end of the range, breaks a rule of the table.
+    Params(ParamError),
+    /// No Hopf point at the start of the range.
+    Hopf(HopfError),
+}
+
+impl fmt::Display for ChartError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::UnknownParameter { name } => {
+                write!(
+                    f,
+                    "unknown chart parameter `{name}`: must be a real wheelset parameter ("
+                )?;
+                for (i, s) in chartable().enumerate() {
+                    write!(f, "{}{}", if i > 0 { ", " } else { "" }, s.name)?;
+                }
+                write!(f, ")")
+            }
+            Self::BadRange { from, to, rule } => {
+                let why = match rule {
+                    RangeRule::NotFinite => "both ends must be finite numbers",
+                    RangeRule::Empty => "the range is empty (from = to)",
+                    RangeRule::LogNonPositive => "a log range needs from > 0 and to > 0",
+                };
+                write!(
+                    f,
+                    "chart range from {} to {}: {why}",
+                    Readable(*from),
+                    Readable(*to)
+                )
+            }
+            Self::TooManyPoints { points, max } => {
+                write!(f, "chart points = {points}: at most {max}")
+            }
+            Self::TooFewPoints { points, min } => {
+                write!(f, "chart points = {points}: at least {min}")
+            }
+            Self::Params(e) => write!(f, "{e}"),
+            Self::Hopf(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for ChartError {}
+
+/// The parameters a chart can run over: the real wheelset parameters of the table.
+pub fn chartable() -> impl Iterator<Item = &'static ParamSpec> {
+    config::PARAMS
+        .iter()
+        .filter(|s| s.group == Group::Wheelset && s.kind == ParamKind::Double)
+}
+
+/// Checks a request without computing anything (for accepting a goal): a known parameter, a
+/// finite non-empty range (positive ends for a log one), `MIN_CHART_POINTS..=MAX_CHART_POINTS`
+/// samples, and a valid parameter set at both ends of the range. Returns the parameter's spec.
+pub fn validate_request(
+    params: &WheelsetParams,
+    request: &ChartRequest,
+) -> Result<&'static ParamSpec, ChartError> {
+    let spec = chartable()
+        .find(|s| s.name == request.parameter)
+        .ok_or_else(|| ChartError::UnknownParameter {
+            name: request.parameter.clone(),
+        })?;
+    let (from, to) = (request.from, request.to);
+    let bad = |rule| ChartError::BadRange { from, to, rule };
+    if !(from.is_finite() && to.is_finite()) {
+        return Err(bad(RangeRule::NotFinite));
+    }
+    if from == to {
+        return Err(bad(RangeRule::Empty));
+    }
+    if request.log && !(from > 0.0 && to > 0.0) {
+        return Err(bad(RangeRule::LogNonPositive));
+    }
+    if request.points > MAX_CHART_POINTS {
+        return Err(ChartError::TooManyPoints {
+            points: request.points,
+            max: MAX_CHART_POINTS,
+        });
+    }
+    if request.points < MIN_CHART_POINTS {
+        return Err(ChartError::TooFewPoints {
+            points: request.points,
+            min: MIN_CHART_POINTS,
+        });
+    }
+    params.validate().map_err(ChartError::Params)?;
+    for v in [from, to] {
+        hopf_curve::with_value(params, spec, v)
+            .validate_change(&[spec.name])
+            .map_err(ChartError::Params)?;
+    }
+    Ok(spec)
+}
+
+/// The Hopf phase's control: chart rows for the samples, progress per step, cancel.
+struct HopfPhase<'a, 'b> {
+    progress: &'a mut dyn FnMut(&ChartProgress),
+    cancelled: &'b dyn Fn() -> bool,
+    rows: Vec<ChartPoint>,
+    total: usize,
+}
+
+impl Control<HopfCurvePoint> for HopfPhase<'_, '_> {
+    fn cancelled(&self) -> bool {
+        (self.cancelled)()
+    }
+    fn observe(&mut self, pt: &HopfCurvePoint) {
+        if pt.sample {
+            self.rows.push(ChartPoint::from_hopf(pt));
+        }
+        (self.progress)(&ChartProgress {
+            phase: ChartPhase::HopfCurve,
+            points_done: self.rows.len(),
+            points_total: self.total,
+            latest: self.rows.last(),
+        });
+    }
+}
+
+/// Computes the chart of `request` for the parameter set `params`.
+///
+/// Progress is reported at least once per continuation step through `progress`; `cancelled()`
+/// is asked between steps; on cancel it returns `Ok(Chart { complete: false, .. })` with what
+/// was computed so far. Errors: a refused request ([`validate_request`]) or no Hopf point at
+/// the first value of the range.
+pub fn compute_chart(
+    params: &WheelsetParams,
+    request: &ChartRequest,
+    progress: &mut dyn FnMut(&ChartProgress),
+    cancelled: &dyn Fn() -> bool,
+) -> Result<Chart, ChartError> {
+    let spec = validate_request(params, request)?;
+    let samples = request.samples();
+    let mut phase = HopfPhase {
+        progress,
+        cancelled,
+        rows: Vec::with_capacity(samples.len()),
+        total: samples.len(),
+    };
+    let curve =
+        hopf_curve::continue_curve(params, spec, &samples, &mut phase).map_err(ChartError::Hopf)?;
+    let complete = curve.end != CurveEnd::Cancelled;
+    let HopfPhase { progress, rows, .. } = phase;
+    progress(&ChartProgress {
+        phase: ChartPhase::Done,
+        points_done: rows.len(),
+        points_total: samples.len(),
+        latest: rows.last(),
+    });
+    Ok(Chart {
+        request: request.clone(),
+        hopf_curve: curve.points,
+        hopf_curve_end: curve.end,
+        bautin_points: curve.bautin_points,
+        fold_curve_ends: vec![FoldCurveEnd::NotComputed],
+        points: rows,
+        complete,
+    })
+}
