@@ -22,6 +22,7 @@
 //! - [`flange_branch`]: the flanged branch, located folds and multiplier crossings, critical speeds;
 //! - [`hunting`]: the hunting state (regime, amplitudes with error bounds) at a live forward speed,
 //!   read off a computed branch;
+//! - [`chart`]: stability charts: the Hopf curve in one parameter, Bautin points, critical speeds;
 //! - [`simulate`]: direct simulation (time series);
 //! - [`parallel`]: independent cases on the free cores.
 
@@ -30,6 +31,7 @@
 #![warn(missing_docs)]
 
 pub mod branch;
+pub mod chart;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod config;
