@@ -30,6 +30,8 @@
 
 pub mod branch;
 pub mod chart;
+#[cfg(feature = "plot")]
+pub mod chart_plot;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod config;

@@ -12,6 +12,8 @@ use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+mod chart;
+
 /// Node name whose section of a parameter file the CLI reads.
 pub const NODE_NAME: &str = "hopf_wheelset";
 
@@ -47,6 +49,10 @@ enum Command {
     /// between them, from the continued branch on the contact-resolving mesh, with the located
     /// folds and multiplier crossings (issue 11).
     CriticalSpeeds(Common),
+    /// Stability chart (issue 12): the linear critical speed V0 (the Hopf curve, continued in the
+    /// parameter), the nonlinear one and the regime at each sample value, and the Bautin points
+    /// (l1 = 0) with their second Lyapunov coefficient.
+    Chart(chart::ChartArgs),
     /// The branch of periodic orbits: Weber's algorithm (default, one row per epsilon) or
     /// continuation (Newton shooting + pseudo-arclength, with Floquet multipliers).
     Branch {
@@ -93,6 +99,8 @@ enum Command {
         /// Also write each figure's data as CSV.
         #[arg(long)]
         data: bool,
+        #[command(flatten)]
+        chart: chart::PlotChartArgs,
     },
     /// Several cases at once (default: the paper's six), on every available core: the Hopf point and
     /// the continued branch of each, one summary row per case (`--json`: the full branches).
@@ -262,6 +270,7 @@ fn run(cli: Cli) -> Result<(), String> {
             crate::flange_branch::cli_report(&load_config(c.params.as_deref(), &c.set)?, c.json)
         }
         Command::Hopf(c) => run_hopf(&c),
+        Command::Chart(a) => chart::run(&a),
         Command::Branch { common, method } => run_branch(&common, method.as_deref()),
         Command::Cases {
             files,
@@ -282,7 +291,13 @@ fn run(cli: Cli) -> Result<(), String> {
             format,
             force,
             data,
-        } => run_plot(params.as_deref(), &set, &out, &format, force, data),
+            chart: ch,
+        } => match ch.request()? {
+            Some(req) => {
+                chart::run_plot(&req, params.as_deref(), &set, (&out, &format), force, data)
+            }
+            None => run_plot(params.as_deref(), &set, &out, &format, force, data),
+        },
         Command::Params { common, yaml } => run_params(&common, yaml),
     }
 }

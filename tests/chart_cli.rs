@@ -1,0 +1,170 @@
+//! `hopf-wheelset chart` and `plot --chart` (issue 12): the output formats, the Bautin point
+//! of the worn profile's p3 chart, and every refusal of a bad request from the CLI (exit code 2,
+//! the message naming the value given and the rule).
+
+use std::process::Command;
+
+fn cli(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_hopf-wheelset"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+const WORN: [&str; 2] = ["--params", "params/flange_worn.yaml"];
+
+#[test]
+fn chart_of_the_worn_profile_over_p3_in_json_csv_and_text() {
+    let base = [
+        "chart",
+        "--parameter",
+        "p3",
+        "--from",
+        "100",
+        "--to",
+        "5e6",
+        "--points",
+        "9",
+        "--log",
+    ];
+    let (code, out, err) = cli(&[&base[..], &WORN, &["--json"]].concat());
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["complete"], true);
+    let pts = v["points"].as_array().unwrap();
+    assert_eq!(pts.len(), 9);
+    assert_eq!(pts[0]["parameter_value"].as_f64(), Some(100.0));
+    assert_eq!(pts[8]["parameter_value"].as_f64(), Some(5e6));
+    assert_eq!(pts[0]["regime"], "supercritical");
+    // the paper's bound (76) for h3 = 10.35: p3 = 311.0145 h3
+    let b = v["bautin_points"][0]["parameter_value"].as_f64().unwrap();
+    assert!((b / (311.0145 * 10.35) - 1.0).abs() < 1e-7, "{b}");
+    let (code, out, err) = cli(&[&base[..], &WORN, &["--csv"]].concat());
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert!(
+        lines[0].starts_with("p3,linear_critical_speed_m_s,"),
+        "{}",
+        lines[0]
+    );
+    assert_eq!(lines.iter().filter(|l| !l.starts_with('#')).count(), 10);
+    assert!(
+        lines.iter().any(|l| l.starts_with("# bautin p3 = 3.219")),
+        "{out}"
+    );
+    let (code, out, err) = cli(&[&base[..], &WORN].concat());
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("Bautin point: p3 = 3.219") && out.contains("supercritical"),
+        "{out}"
+    );
+}
+
+#[test]
+fn plot_chart_writes_the_figure_and_refuses_to_overwrite() {
+    let dir = std::env::temp_dir().join(format!("hopf-chart-plot-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.to_str().unwrap();
+    let args = [
+        "plot", "--out", d, "--chart", "p3", "--from", "100", "--to", "5e6", "--points", "6",
+        "--log", "--data",
+    ];
+    let (code, out, err) = cli(&[&args[..], &WORN].concat());
+    assert_eq!(code, 0, "{err}");
+    let png = dir.join("chart_p3.png");
+    assert!(
+        out.contains("chart_p3.png") && out.contains("chart_p3.csv"),
+        "{out}"
+    );
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    let (code, _, err) = cli(&[&args[..], &WORN].concat());
+    assert_eq!(code, 2);
+    assert!(err.contains("exists") && err.contains("--force"), "{err}");
+    let (code, _, err) = cli(&["plot", "--out", d, "--chart", "p3", "--from", "1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--to"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_chart_requests_are_refused_naming_the_value_and_the_rule() {
+    let cases: [(&[&str], &[&str]); 8] = [
+        (
+            &["--parameter", "p4", "--from", "1", "--to", "2"],
+            &["`p4`", "p3", "real wheelset parameter"],
+        ),
+        (
+            &["--parameter", "epsilon_max", "--from", "0.1", "--to", "0.2"],
+            &["`epsilon_max`"],
+        ),
+        (
+            &["--parameter", "p3", "--from", "5", "--to", "5"],
+            &["from 5 to 5", "empty"],
+        ),
+        (
+            &["--parameter", "p3", "--from", "NaN", "--to", "5"],
+            &["NaN", "finite"],
+        ),
+        (
+            &["--parameter", "p3", "--from", "-1", "--to", "5", "--log"],
+            &["-1", "log range", "> 0"],
+        ),
+        (
+            &[
+                "--parameter",
+                "p3",
+                "--from",
+                "1",
+                "--to",
+                "5",
+                "--points",
+                "1001",
+            ],
+            &["1001", "at most 1000"],
+        ),
+        (
+            &[
+                "--parameter",
+                "p3",
+                "--from",
+                "1",
+                "--to",
+                "5",
+                "--points",
+                "1",
+            ],
+            &["points = 1", "at least 2"],
+        ),
+        (
+            &["--parameter", "mass", "--from", "-5", "--to", "900"],
+            &["`mass`", "-5", "positive"],
+        ),
+    ];
+    for (args, wants) in cases {
+        let (code, out, err) = cli(&[&["chart"][..], args].concat());
+        assert_eq!(code, 2, "{args:?}: {out}");
+        assert!(out.is_empty(), "{args:?}: {out}");
+        for w in wants {
+            assert!(err.contains(w), "{args:?}: `{w}` not in {err}");
+        }
+    }
+    // a whole-set rule at an end of the range: beta^2 > 0 needs p1 < h1 sigma/rho = 4600
+    let (code, _, err) = cli(&[
+        "chart",
+        "--parameter",
+        "p1",
+        "--from",
+        "3000",
+        "--to",
+        "5000",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("`p1` = 5000"), "{err}");
+}
