@@ -51,6 +51,7 @@ fn main() {
         fmt(b)
     );
     flange_case(reps);
+    chart_case(reps);
     let h = analyse(&p).unwrap();
     let cfg = Config::default();
     let n = cfg.branch.steps_per_period;
@@ -368,4 +369,37 @@ fn flange_case(reps: usize) {
         "    fold at {v:.12} m/s, {:.1e} relative from 4x the steps",
         (v / v4 - 1.0).abs()
     );
+}
+
+/// Issue 12: a 50-value stability chart of `params/flange_worn.yaml` over p3 (3300 to 5e6 s^-2,
+/// log spacing): the Hopf curve with its Bautin point and, where the build has it, the fold
+/// curve; against the time of one flanged branch with its located fold (`flange_case`).
+fn chart_case(reps: usize) {
+    use hopf_wheelset::chart::{compute_chart, ChartRequest};
+    let p = WheelsetParams {
+        p3: 2.0e6,
+        flange_stiffness: 1.46e7,
+        ..WheelsetParams::paper()
+    };
+    let req = ChartRequest {
+        parameter: "p3".into(),
+        from: 3300.0,
+        to: 5e6,
+        points: 50,
+        log: true,
+    };
+    let run = || compute_chart(&p, &req, &mut |_| {}, &|| false).unwrap();
+    let (a, m) = time(reps.min(5), run);
+    let c = run();
+    println!(
+        "{:<46} {:>12} {:>12}",
+        format!(
+            "flange_worn chart over p3 ({} rows, {} Hopf steps)",
+            c.points.len(),
+            c.hopf_curve.len()
+        ),
+        fmt(a),
+        fmt(m)
+    );
+    println!("    fold curve: {:?}", c.fold_curve_ends);
 }
