@@ -50,7 +50,8 @@ fn main() {
         fmt(a),
         fmt(b)
     );
-    flange_case(reps);
+    let branch_time = flange_case(reps);
+    fold_curve_case(reps, branch_time);
     let h = analyse(&p).unwrap();
     let cfg = Config::default();
     let n = cfg.branch.steps_per_period;
@@ -337,7 +338,7 @@ fn cost_curves(cfg: &Config, quick: bool) {
 /// Issue 11: the Hopf point, the flanged branch to 3 V0 and its located fold for
 /// `params/flange_worn.yaml` (p3 = 2.0e6 s^-2, flange 1.46e7 N/m), at the default 100 base steps;
 /// the fold's error against the same computation with 4x the steps.
-fn flange_case(reps: usize) {
+fn flange_case(reps: usize) -> Duration {
     use hopf_wheelset::flange_branch::{Problem, SpecialKind};
     let p = WheelsetParams {
         p3: 2.0e6,
@@ -367,5 +368,69 @@ fn flange_case(reps: usize) {
     println!(
         "    fold at {v:.12} m/s, {:.1e} relative from 4x the steps",
         (v / v4 - 1.0).abs()
+    );
+    m
+}
+
+/// Issue 12: the fold-of-cycles curve of `params/flange_worn.yaml` over p3 from 3300 to 5e6
+/// s^-2 with 50 log-spaced values (each solved with p3 fixed), from the located fold at
+/// p3 = 2e6 (the extended system, not fifty branches); its time against one flanged branch
+/// (`branch_time`, the median of [`flange_case`]).
+fn fold_curve_case(reps: usize, branch_time: Duration) {
+    use hopf_wheelset::chart::fold_curve::{
+        fold_curve, FoldCurveRequest, FoldCurveSettings, FoldStart,
+    };
+    use hopf_wheelset::flange_branch::{Problem, SpecialKind};
+    let p = WheelsetParams {
+        p3: 2.0e6,
+        flange_stiffness: 1.46e7,
+        ..WheelsetParams::paper()
+    };
+    let settings = FoldCurveSettings::default();
+    let h = analyse(&p).unwrap();
+    let b = Problem::new(&p, &h, settings.base_steps)
+        .branch(&settings.branch)
+        .unwrap();
+    let fold = b
+        .special_points
+        .iter()
+        .find(|s| s.kind == SpecialKind::Fold)
+        .unwrap();
+    let (from, to) = (3300.0f64, 5.0e6f64);
+    let samples: Vec<f64> = (0..50)
+        .map(|i| from * (to / from).powf(i as f64 / 49.0))
+        .collect();
+    let request = FoldCurveRequest {
+        parameter: "p3",
+        from,
+        to,
+        samples: &samples,
+    };
+    let run = || {
+        fold_curve(
+            &p,
+            FoldStart::Located(fold),
+            &request,
+            &settings,
+            &mut |_| {},
+            &|| false,
+        )
+        .unwrap()
+    };
+    let (a, m) = time(reps.min(3), run);
+    let c = run();
+    println!(
+        "{:<46} {:>12} {:>12}",
+        format!("flange_worn: fold curve in p3 ({} values)", c.samples.len()),
+        fmt(a),
+        fmt(m)
+    );
+    let at = |v: f64| c.samples.iter().find(|q| q.parameter_value == v).unwrap();
+    println!(
+        "    {} continuation points; {:.2}x one branch; fold {:.9} m/s at p3 = {from}, {:.9} m/s at {to}",
+        c.points.len(),
+        m.as_secs_f64() / branch_time.as_secs_f64(),
+        at(from).speed,
+        at(to).speed
     );
 }

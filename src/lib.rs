@@ -28,6 +28,7 @@
 #![warn(missing_docs)]
 
 pub mod branch;
+pub mod chart;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod config;
