@@ -52,7 +52,7 @@ fn main() {
     );
     let branch_time = flange_case(reps);
     fold_curve_case(reps, branch_time);
-    chart_case(reps);
+    chart_case(reps, branch_time);
     let h = analyse(&p).unwrap();
     let cfg = Config::default();
     let n = cfg.branch.steps_per_period;
@@ -437,9 +437,10 @@ fn fold_curve_case(reps: usize, branch_time: Duration) {
 }
 
 /// Issue 12: a 50-value stability chart of `params/flange_worn.yaml` over p3 (3300 to 5e6 s^-2,
-/// log spacing): the Hopf curve with its Bautin point and, where the build has it, the fold
-/// curve; against the time of one flanged branch with its located fold (`flange_case`).
-fn chart_case(reps: usize) {
+/// log spacing): the Hopf curve with its Bautin point and the fold curve (started from the
+/// flanged branch at the sample nearest the file's own p3); against the time of one flanged
+/// branch with its located fold (`flange_case`).
+fn chart_case(reps: usize, branch_time: Duration) {
     use hopf_wheelset::chart::{compute_chart, ChartRequest};
     let p = WheelsetParams {
         p3: 2.0e6,
@@ -454,17 +455,27 @@ fn chart_case(reps: usize) {
         log: true,
     };
     let run = || compute_chart(&p, &req, &mut |_| {}, &|| false).unwrap();
-    let (a, m) = time(reps.min(5), run);
+    let (a, m) = time(reps.min(3), run);
     let c = run();
     println!(
         "{:<46} {:>12} {:>12}",
-        format!(
-            "flange_worn chart over p3 ({} rows, {} Hopf steps)",
-            c.points.len(),
-            c.hopf_curve.len()
-        ),
+        format!("flange_worn: chart over p3 ({} rows)", c.points.len()),
         fmt(a),
         fmt(m)
     );
-    println!("    fold curve: {:?}", c.fold_curve_ends);
+    let folds = c
+        .points
+        .iter()
+        .filter(|r| r.bistable_range.is_some())
+        .count();
+    println!(
+        "    {} Hopf-curve points, {} Bautin point(s), {} fold-curve points, {folds} bistable rows; {:.2}x one branch",
+        c.hopf_curve.len(),
+        c.bautin_points.len(),
+        c.fold_curve.len(),
+        m.as_secs_f64() / branch_time.as_secs_f64()
+    );
+    for e in &c.fold_curve_ends {
+        println!("    fold curve end: {e}");
+    }
 }

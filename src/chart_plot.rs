@@ -1,10 +1,12 @@
 //! The stability chart figure of issue 12 (PNG or SVG, 1000×700, DejaVu Sans embedded): the
 //! linear critical speed V0 and the nonlinear one against the parameter (log axis for a log
-//! request), the regions shaded and labelled (stable, bistable, hunting, and "subcritical, no
-//! fold known" where the chart has no nonlinear critical speed), the Bautin points marked.
+//! request), the regions shaded and labelled (stable, bistable between the fold-of-cycles curve
+//! and V0, hunting, and "subcritical, no fold known" where the chart has no nonlinear critical
+//! speed), the fold curve drawn through all its continuation points, its inner ends and the
+//! Bautin points marked.
 //! I/O only; the data come from [`crate::chart`].
 
-use crate::chart::{Chart, ChartPoint, Regime};
+use crate::chart::{Chart, ChartPoint, FoldCurveEnd, Regime};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
@@ -106,21 +108,24 @@ fn draw_curves<DB: DrawingBackend>(
         .draw_series(LineSeries::new(v0, BLACK.stroke_width(2)))?
         .label("linear critical speed V0 (Hopf curve)")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(2)));
+    // the fold curve itself (every continuation point, in order along it), within the range
+    let (lo, hi) = (
+        c.request.from.min(c.request.to),
+        c.request.from.max(c.request.to),
+    );
     let nl: Vec<(f64, f64)> = c
-        .points
+        .fold_curve
         .iter()
-        .filter(|p| p.regime == Regime::SubcriticalWithFold)
-        .filter_map(|p| {
-            p.nonlinear_critical_speed
-                .map(|v| (xpos(c, p.parameter_value), v))
-        })
+        .filter(|f| (lo..=hi).contains(&f.parameter_value))
+        .map(|f| (xpos(c, f.parameter_value), f.speed))
         .collect();
     if !nl.is_empty() {
         chart
-            .draw_series(DashedLineSeries::new(nl, 8, 5, FOLD.stroke_width(2)))?
-            .label("nonlinear critical speed (fold of cycles)")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], FOLD.stroke_width(2)));
+            .draw_series(LineSeries::new(nl, FOLD.stroke_width(3)))?
+            .label("nonlinear critical speed (fold-of-cycles curve)")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], FOLD.stroke_width(3)));
     }
+    draw_fold_ends(chart, c, (lo, hi))?;
     for (i, b) in c.bautin_points.iter().enumerate() {
         let at = (xpos(c, b.parameter_value), b.critical_speed);
         let s = chart.draw_series([Circle::new(at, 7, BLACK.filled())])?;
@@ -133,6 +138,41 @@ fn draw_curves<DB: DrawingBackend>(
             (at.0, at.1 * 1.04),
             ("sans-serif", 15).into_font(),
         )])?;
+    }
+    Ok(())
+}
+
+/// The fold curve's ends inside the range that are not the range's own ends (a Bautin point,
+/// the fold orbit grazing the flange, ...), as open diamonds.
+fn draw_fold_ends<DB: DrawingBackend>(
+    chart: &mut Ctx<'_, DB>,
+    c: &Chart,
+    (lo, hi): (f64, f64),
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    use crate::chart::fold_curve::FoldCurveEnd as E;
+    let ends = c.fold_curve_ends.iter().filter_map(|e| match e {
+        FoldCurveEnd::Ended(E::Bautin {
+            parameter_value,
+            speed,
+            ..
+        }) => Some((*parameter_value, *speed, "fold curve ends: Bautin")),
+        FoldCurveEnd::Ended(E::Grazing {
+            parameter_value,
+            speed,
+            ..
+        }) => Some((
+            *parameter_value,
+            *speed,
+            "fold curve ends: grazes the flange",
+        )),
+        _ => None,
+    });
+    for (v, speed, what) in ends.filter(|(v, ..)| (lo..=hi).contains(v)) {
+        let at = (xpos(c, v), speed);
+        chart
+            .draw_series([Cross::new(at, 8, FOLD.stroke_width(3))])?
+            .label(what)
+            .legend(|(x, y)| Cross::new((x + 12, y), 5, FOLD.stroke_width(3)));
     }
     Ok(())
 }

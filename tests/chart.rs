@@ -1,11 +1,15 @@
 //! Stability charts (issue 12): the Hopf curve continued in a parameter against the
 //! one-parameter Hopf point at fixed values, the Bautin point for p3 against the paper's bound
-//! (76) as h3 moves, request refusals, and cancel (l2 is checked in `hopf::normal_form`).
+//! (76) as h3 moves, request refusals, and cancel (l2 is checked in `hopf::normal_form`); the
+//! fold phase: chart rows' folds against folds located one-parameter-wise, the regime
+//! sequence of the worn profile over p3, progress and cancel in the fold phase.
 
+use hopf_wheelset::chart::fold_curve::{self, fold_at, FoldCurveSettings};
 use hopf_wheelset::chart::{
-    compute_chart, validate_request, ChartError, ChartPhase, ChartRequest, CurveEnd, RangeRule,
-    Regime,
+    compute_chart, compute_chart_with, validate_request, ChartError, ChartPhase, ChartRequest,
+    ChartSettings, CurveEnd, FoldCurveEnd, RangeRule, Regime,
 };
+use hopf_wheelset::config::Config;
 use hopf_wheelset::hopf;
 use hopf_wheelset::model::WheelsetParams;
 use std::cell::Cell;
@@ -20,8 +24,31 @@ fn request(parameter: &str, from: f64, to: f64, points: usize, log: bool) -> Cha
     }
 }
 
+/// The Hopf curve only (the fold phase off): the tests of the Hopf curve and its Bautin points.
+fn hopf_only() -> ChartSettings {
+    ChartSettings {
+        fold_curve: false,
+        ..ChartSettings::default()
+    }
+}
+
 fn chart(p: &WheelsetParams, r: &ChartRequest) -> hopf_wheelset::chart::Chart {
-    compute_chart(p, r, &mut |_| {}, &|| false).expect("chart")
+    let c = compute_chart_with(p, r, &hopf_only(), &mut |_| {}, &|| false).expect("chart");
+    assert_eq!(c.fold_curve_ends, vec![FoldCurveEnd::NotComputed]);
+    assert!(c.fold_curve.is_empty() && c.points.iter().all(|r| r.fold.is_none()));
+    c
+}
+
+/// The wheelset (flange included) of a parameter file, through the ordinary loader.
+fn load(file: &str) -> WheelsetParams {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    let vals = hopf_wheelset::params_file::load_file(&path, "/", "hopf_wheelset").unwrap();
+    let mut cfg = Config::default();
+    for (n, v) in &vals {
+        hopf_wheelset::params_file::apply(&mut cfg, n, v).unwrap();
+    }
+    cfg.validate().unwrap();
+    cfg.wheelset
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -194,9 +221,10 @@ fn cancel_returns_a_partial_chart() {
     let full = chart(&p, &r);
     let steps = Cell::new(0usize);
     let mut phases = Vec::new();
-    let c = compute_chart(
+    let c = compute_chart_with(
         &p,
         &r,
+        &hopf_only(),
         &mut |pr| {
             steps.set(steps.get() + 1);
             phases.push(pr.phase);
@@ -216,4 +244,205 @@ fn cancel_returns_a_partial_chart() {
             .count()
             >= c.points.len()
     );
+}
+
+/// Short one-parameter branches (to 1.2 V0: past the fold at 0.87 V0 and back) at 400 base
+/// steps per period: the fold's discretisation error is 6e-10 there (docs/decisions/
+/// flange-mesh.md), so the fold curve and a located fold, solved on meshes graded from
+/// different reference orbits, agree to ~1e-9 (docs/decisions/fold-curve.md: ≤ 3.2e-10
+/// measured); at the default 100 steps they differ by a few 1e-8, inside that
+/// discretisation's 6e-7, so 1e-8 is asserted at 400.
+fn fine() -> ChartSettings {
+    let mut fold = FoldCurveSettings {
+        base_steps: 400,
+        ..FoldCurveSettings::default()
+    };
+    fold.branch.max_speed_ratio = 1.2;
+    ChartSettings {
+        fold_curve: true,
+        fold,
+    }
+}
+
+/// The chart's rows get their fold of cycles from the fold curve (the two-parameter extended
+/// system solved with p3 fixed at the row's value); re-solved one-parameter-wise (Hopf point,
+/// flanged branch at that p3, located fold: `fold_at`) it agrees to 1e-8 in speed and period.
+#[test]
+fn chart_rows_fold_speeds_agree_with_folds_located_one_parameter_wise() {
+    let p = load("params/flange_worn.yaml");
+    let s = fine();
+    let r = request("p3", 1.6e6, 2.5e6, 4, false);
+    let c = compute_chart_with(&p, &r, &s, &mut |_| {}, &|| false).unwrap();
+    assert!(c.complete, "{:?}", c.fold_curve_ends);
+    assert_eq!(
+        c.fold_curve_ends,
+        vec![
+            FoldCurveEnd::Ended(fold_curve::FoldCurveEnd::RangeEnd {
+                parameter_value: 1.6e6
+            }),
+            FoldCurveEnd::Ended(fold_curve::FoldCurveEnd::RangeEnd {
+                parameter_value: 2.5e6
+            })
+        ]
+    );
+    assert!(c.fold_curve.len() >= r.points);
+    for row in &c.points {
+        assert_eq!(row.regime, Regime::SubcriticalWithFold, "{row:?}");
+        let f = row.fold.as_ref().expect("a fold at every row");
+        assert_eq!(row.nonlinear_critical_speed, Some(f.speed));
+        assert_eq!(
+            row.bistable_range,
+            Some([f.speed, row.linear_critical_speed])
+        );
+        assert!(f.speed < row.linear_critical_speed);
+    }
+    // rows away from the start (p3 = 1.9e6, nearest the file's 2e6) and the start itself
+    for k in [0, 1, 3] {
+        let row = &c.points[k];
+        let f = row.fold.as_ref().unwrap();
+        let one = fold_at(&p, "p3", row.parameter_value, &s.fold)
+            .unwrap()
+            .unwrap();
+        let what = format!("p3 = {}", row.parameter_value);
+        assert!(
+            rel(f.speed, one.speed) < 1e-8,
+            "{what}: chart {:.12} vs one-parameter {:.12} m/s",
+            f.speed,
+            one.speed
+        );
+        assert!(rel(f.period, one.period) < 1e-8, "{what}: period");
+        assert!(
+            rel(f.lateral_amplitude_m, one.lateral_amplitude_m) < 1e-7,
+            "{what}: amplitude"
+        );
+        assert!(
+            rel(f.yaw_amplitude, one.yaw_amplitude) < 1e-7,
+            "{what}: yaw"
+        );
+        // a fold of cycles: the multiplier through +1 beside the trivial one
+        let near1 = f
+            .multipliers
+            .iter()
+            .filter(|m| (*m - 1.0).norm() < 1e-3)
+            .count();
+        assert_eq!(near1, 2, "{what}: {:?}", f.multipliers);
+    }
+}
+
+/// The worn profile over p3 across the bound (76): supercritical below the Bautin point
+/// (p3 = 311.0145 h3 = 3219.0), subcritical with the flange's fold above, bistable between
+/// the fold and V0 up to the range end; the fold curve ends towards the Bautin point where its
+/// orbit only grazes the flange (it does not shrink into it: docs/decisions/fold-curve.md) and
+/// at the range end. Progress came in the fold phase, once per step of the curve at least.
+#[test]
+fn regime_sequence_of_the_worn_profile_over_p3() {
+    let p = load("params/flange_worn.yaml");
+    let r = request("p3", 1000.0, 5.0e6, 8, true);
+    let mut fold_reports = 0;
+    let mut done = Vec::new();
+    let c = compute_chart(
+        &p,
+        &r,
+        &mut |pr| {
+            if pr.phase == ChartPhase::FoldCurve {
+                fold_reports += 1;
+                done.push(pr.points_done);
+                assert_eq!(pr.points_total, 8);
+            }
+        },
+        &|| false,
+    )
+    .unwrap();
+    assert!(c.complete);
+    let regimes: Vec<Regime> = c.points.iter().map(|r| r.regime).collect();
+    let mut want = vec![Regime::Supercritical];
+    want.extend([Regime::SubcriticalWithFold; 7]);
+    assert_eq!(regimes, want, "{:?}", c.fold_curve_ends);
+    assert_eq!(c.bautin_points.len(), 1);
+    let bautin = c.bautin_points[0].parameter_value;
+    assert!(rel(bautin, 311.0145 * 10.35) < 1e-7);
+    for row in &c.points[1..] {
+        let [lo, hi] = row.bistable_range.unwrap();
+        assert!(lo < hi && hi == row.linear_critical_speed, "{row:?}");
+        let f = row.fold.as_ref().unwrap();
+        // the fold orbit runs in the flange: max|y| above the clearance 9.1 mm
+        assert!(
+            f.flange_penetration_m > 0.0 && f.lateral_amplitude_m > 0.0091,
+            "{f:?}"
+        );
+    }
+    // the fold speed falls with p3 (3.18 m/s near the bound, 2.15 m/s at 5e6)
+    for w in c.points[1..].windows(2) {
+        assert!(w[1].nonlinear_critical_speed < w[0].nonlinear_critical_speed);
+    }
+    match &c.fold_curve_ends[..] {
+        [FoldCurveEnd::Ended(fold_curve::FoldCurveEnd::Grazing {
+            parameter_value,
+            speed,
+            linear_speed,
+            ..
+        }), FoldCurveEnd::Ended(fold_curve::FoldCurveEnd::RangeEnd {
+            parameter_value: end,
+        })] => {
+            // within 1 % of the Bautin point, the fold's speed come to V0 (1e-4 relative)
+            assert!(rel(*parameter_value, bautin) < 1e-2, "{parameter_value}");
+            assert!(
+                rel(*speed, *linear_speed) < 1e-4,
+                "{speed} vs {linear_speed}"
+            );
+            assert_eq!(*end, 5.0e6);
+        }
+        e => panic!("fold curve ends {e:?}"),
+    }
+    assert!(fold_reports >= c.fold_curve.len(), "{fold_reports}");
+    assert!(done.windows(2).all(|w| w[0] <= w[1]) && done.last() == Some(&7));
+}
+
+/// Cancel during the fold phase: a partial chart (`complete = false`), every Hopf row there,
+/// the folds solved so far kept (each equal to the full chart's), the curve's end saying
+/// cancelled; progress came in the fold phase and the last report is `Done`.
+#[test]
+fn cancel_in_the_fold_phase_returns_a_partial_chart() {
+    let p = load("params/flange_worn.yaml");
+    let r = request("p3", 1.0e6, 3.0e6, 5, false);
+    let full = compute_chart(&p, &r, &mut |_| {}, &|| false).unwrap();
+    assert!(full.complete && full.points.iter().all(|r| r.fold.is_some()));
+    let fold_steps = Cell::new(0usize);
+    let mut phases = Vec::new();
+    let c = compute_chart(
+        &p,
+        &r,
+        &mut |pr| {
+            if pr.phase == ChartPhase::FoldCurve {
+                fold_steps.set(fold_steps.get() + 1);
+            }
+            phases.push(pr.phase);
+        },
+        &|| fold_steps.get() >= 3,
+    )
+    .unwrap();
+    assert!(!c.complete);
+    assert_eq!(c.hopf_curve_end, CurveEnd::RangeEnd);
+    assert_eq!(c.points.len(), r.points);
+    assert!(
+        c.fold_curve_ends.iter().any(|e| matches!(
+            e,
+            FoldCurveEnd::Ended(fold_curve::FoldCurveEnd::Cancelled { .. })
+        )),
+        "{:?}",
+        c.fold_curve_ends
+    );
+    let with_fold = c.points.iter().filter(|r| r.fold.is_some()).count();
+    assert!(with_fold >= 1 && with_fold < r.points, "{with_fold}");
+    for (a, b) in c.points.iter().zip(&full.points) {
+        assert_eq!(a.linear_critical_speed, b.linear_critical_speed);
+        if let Some(f) = &a.fold {
+            assert_eq!(f.speed, b.fold.as_ref().unwrap().speed);
+        }
+    }
+    assert!(c.fold_curve.len() < full.fold_curve.len());
+    assert_eq!(phases.last(), Some(&ChartPhase::Done));
+    // cancelled within one step: no fold-phase report after the third but the one that
+    // returned the partial curve
+    assert!(fold_steps.get() <= 4, "{}", fold_steps.get());
 }

@@ -1,5 +1,5 @@
 //! `hopf-wheelset chart` and `plot --chart` (issue 12): the output formats, the Bautin point
-//! of the worn profile's p3 chart, and every refusal of a bad request from the CLI (exit code 2,
+//! and the fold columns of the worn profile's p3 chart, and every refusal of a bad request from the CLI (exit code 2,
 //! the message naming the value given and the rule).
 
 use std::process::Command;
@@ -45,6 +45,41 @@ fn chart_of_the_worn_profile_over_p3_in_json_csv_and_text() {
     // the paper's bound (76) for h3 = 10.35: p3 = 311.0145 h3
     let b = v["bautin_points"][0]["parameter_value"].as_f64().unwrap();
     assert!((b / (311.0145 * 10.35) - 1.0).abs() < 1e-7, "{b}");
+    // above the bound: the flange's fold of cycles below V0, the nonlinear critical speed
+    for (k, pt) in pts.iter().enumerate() {
+        let p3 = pt["parameter_value"].as_f64().unwrap();
+        let v0 = pt["linear_critical_speed"].as_f64().unwrap();
+        if p3 < b {
+            assert_eq!(pt["regime"], "supercritical", "{k}");
+            assert!(pt["fold"].is_null() && pt["nonlinear_critical_speed"].as_f64() == Some(v0));
+            continue;
+        }
+        assert_eq!(pt["regime"], "subcritical_with_fold", "{k}: {pt}");
+        let f = &pt["fold"];
+        let vf = f["speed"].as_f64().unwrap();
+        assert!(
+            vf < v0 && pt["nonlinear_critical_speed"].as_f64() == Some(vf),
+            "{pt}"
+        );
+        assert_eq!(pt["bistable_range"][0].as_f64(), Some(vf));
+        // period 5.0 to 6.9 s, max|y| just past the 9.1 mm clearance, four multipliers
+        let period = f["period"].as_f64().unwrap();
+        assert!((5.0..7.0).contains(&period), "{period}");
+        let y = f["lateral_amplitude_m"].as_f64().unwrap();
+        assert!((0.0091..0.0093).contains(&y), "{y}");
+        assert!(f["yaw_amplitude"].as_f64().unwrap() > 0.0);
+        assert_eq!(f["multipliers"].as_array().unwrap().len(), 4);
+    }
+    let ends: Vec<&str> = v["fold_curve_ends"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e.as_str().unwrap())
+        .collect();
+    assert_eq!(ends.len(), 2, "{ends:?}");
+    assert!(ends[0].contains("grazes the flange"), "{ends:?}");
+    assert!(ends[1].contains("range end at 5000000"), "{ends:?}");
+    assert!(v["fold_curve"].as_array().unwrap().len() > 9);
     let (code, out, err) = cli(&[&base[..], &WORN, &["--csv"]].concat());
     assert_eq!(code, 0, "{err}");
     let lines: Vec<&str> = out.lines().collect();
@@ -54,6 +89,36 @@ fn chart_of_the_worn_profile_over_p3_in_json_csv_and_text() {
         lines[0]
     );
     assert_eq!(lines.iter().filter(|l| !l.starts_with('#')).count(), 10);
+    let header: Vec<&str> = lines[0].split(',').collect();
+    for col in [
+        "fold_speed_m_s",
+        "fold_period_s",
+        "fold_lateral_amplitude_m",
+        "fold_yaw_amplitude_rad",
+        "fold_multiplier_4_abs",
+    ] {
+        assert!(header.contains(&col), "{col}: {}", lines[0]);
+    }
+    let fold_col = header.iter().position(|c| *c == "fold_speed_m_s").unwrap();
+    for (k, l) in lines[1..10].iter().enumerate() {
+        let cells: Vec<&str> = l.split(',').collect();
+        assert_eq!(cells.len(), header.len(), "{l}");
+        let p3: f64 = cells[0].parse().unwrap();
+        let has_fold = !cells[fold_col].is_empty();
+        assert_eq!(has_fold, p3 > b, "row {k}: {l}");
+        if has_fold {
+            let (vf, nl): (f64, f64) =
+                (cells[fold_col].parse().unwrap(), cells[2].parse().unwrap());
+            assert!(
+                (vf - nl).abs() < 1e-9,
+                "the fold is the nonlinear speed: {l}"
+            );
+        }
+    }
+    assert!(
+        lines.iter().any(|l| l.starts_with("# fold curve ended: ")),
+        "{out}"
+    );
     assert!(
         lines.iter().any(|l| l.starts_with("# bautin p3 = 3.219")),
         "{out}"
@@ -61,7 +126,10 @@ fn chart_of_the_worn_profile_over_p3_in_json_csv_and_text() {
     let (code, out, err) = cli(&[&base[..], &WORN].concat());
     assert_eq!(code, 0, "{err}");
     assert!(
-        out.contains("Bautin point: p3 = 3.219") && out.contains("supercritical"),
+        out.contains("Bautin point: p3 = 3.219")
+            && out.contains("supercritical")
+            && out.contains("subcritical_with_fold")
+            && out.contains("fold curve ended: "),
         "{out}"
     );
 }

@@ -135,7 +135,7 @@ pub struct FoldCurveRequest<'a> {
 }
 
 /// One fold of cycles on the curve.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FoldCurvePoint {
     /// The parameter's value (its unit in [`crate::config::PARAMS`]).
     pub parameter_value: f64,

@@ -3,9 +3,13 @@
 //!
 //! - [`hopf_curve`]: the Hopf curve (V0, Γ0, T0, l1, criterion (64)) continued in the parameter,
 //!   with its Bautin points (`l1 = 0`) located and their second Lyapunov coefficient;
-//! - [`compute_chart`]: the chart at the requested sample values, with progress and cancel per
-//!   continuation step (a partial chart on cancel); [`validate_request`]: the cheap checks of a
-//!   request (for accepting a goal).
+//! - [`fold_curve`]: the fold of cycles continued in the parameter (a two-parameter extended
+//!   system on the one periodic-orbit problem), with where it ends;
+//! - [`compute_chart`]: the chart at the requested sample values — both curves, each row with
+//!   V0 and, where the chart's fold curve crosses its value, the fold of cycles (speed, period,
+//!   amplitudes, multipliers) — with progress and cancel per continuation step (a partial chart
+//!   on cancel); [`compute_chart_with`] the same with [`ChartSettings`]; [`validate_request`]:
+//!   the cheap checks of a request (for accepting a goal).
 //!
 //! The regime at a parameter value: **supercritical** (`l1 < 0`: the straight run is stable
 //! below V0, hunting above: both critical speeds are V0), **subcritical with a fold**
@@ -14,8 +18,10 @@
 //! no nonlinear critical speed is known), **degenerate** (`l1 = 0`, a Bautin point).
 
 pub mod fold_curve;
+mod fold_phase;
 pub mod hopf_curve;
 
+pub use fold_curve::{FoldCurveError, FoldCurvePoint, FoldCurveSettings};
 pub use hopf_curve::{BautinPoint, CurveEnd, HopfCurve, HopfCurvePoint};
 
 use crate::config::{self, Group, ParamError, ParamKind, ParamSpec};
@@ -121,6 +127,12 @@ pub struct ChartPoint {
     pub first_lyapunov: f64,
     /// The regime.
     pub regime: Regime,
+    /// The fold of cycles at this value (the lowest in speed where the chart's fold curve
+    /// crosses it, solved with the parameter fixed): fold speed (m/s), period (s), amplitudes
+    /// (`lateral_amplitude_m` in m, `yaw_amplitude` in rad), Floquet multipliers. Below V0 it
+    /// is the nonlinear critical speed. `None`: the fold curve does not reach this value (or
+    /// was not computed, see [`Chart::fold_curve_ends`]).
+    pub fold: Option<FoldCurvePoint>,
 }
 
 impl ChartPoint {
@@ -141,6 +153,7 @@ impl ChartPoint {
             bistable_range: None,
             first_lyapunov: l1,
             regime,
+            fold: None,
         }
     }
 }
@@ -158,13 +171,105 @@ pub struct ChartProgress<'a> {
     pub latest: Option<&'a ChartPoint>,
 }
 
-/// Where and why the fold-of-cycles curve is not (yet) part of the chart.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(rename_all = "snake_case")]
+/// Where and why the chart's fold-of-cycles curve ends, or why there is none. `Display` gives
+/// the status text (`not_computed: ...`, `ended: ...`, ...); JSON carries that text.
+#[derive(Debug, Clone, PartialEq)]
 pub enum FoldCurveEnd {
-    /// This build has no fold-of-cycles continuation: the chart holds the Hopf curve and the
-    /// Bautin points only, and no nonlinear critical speed on the subcritical side.
+    /// The fold phase was switched off ([`ChartSettings::fold_curve`] `false`): the chart holds
+    /// the Hopf curve and the Bautin points only, no nonlinear critical speed on the
+    /// subcritical side.
     NotComputed,
+    /// One direction of the computed curve ended, for this reason: a Bautin point, the range
+    /// end, the fold orbit grazing the flange, the point cap, cancel, a failing corrector.
+    Ended(fold_curve::FoldCurveEnd),
+    /// No sample is subcritical (`l1 > 0`): no fold of cycles is born from the Hopf curve in
+    /// the range.
+    NoSubcriticalSample,
+    /// The flanged branches at these subcritical sample values (tried as the curve's start)
+    /// have no fold of cycles.
+    NoFold {
+        /// The values tried (the parameter's unit).
+        parameter_values: Vec<f64>,
+    },
+    /// The fold curve could not be started at this sample value.
+    Failed {
+        /// The value (the parameter's unit).
+        parameter_value: f64,
+        /// Why.
+        error: FoldCurveError,
+    },
+    /// Cancelled before the fold curve was started.
+    Cancelled,
+}
+
+impl fmt::Display for FoldCurveEnd {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NotComputed => {
+                f.write_str("not_computed: the fold phase was switched off for this chart")
+            }
+            Self::Ended(e) => write!(f, "ended: {e}"),
+            Self::NoSubcriticalSample => f.write_str(
+                "no_subcritical_sample: l1 < 0 at every sample, no fold of cycles is born in the range",
+            ),
+            Self::NoFold { parameter_values } => {
+                f.write_str("no_fold: the flanged branch has no fold of cycles at")?;
+                for v in parameter_values {
+                    write!(f, " {}", Readable(*v))?;
+                }
+                Ok(())
+            }
+            Self::Failed {
+                parameter_value,
+                error,
+            } => write!(
+                f,
+                "failed: fold curve not started at {}: {error}",
+                Readable(*parameter_value)
+            ),
+            Self::Cancelled => f.write_str("cancelled: before the fold curve was started"),
+        }
+    }
+}
+
+impl Serialize for FoldCurveEnd {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+/// How a chart is computed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChartSettings {
+    /// Run the fold phase (the fold-of-cycles curve) after the Hopf curve; `false`: the Hopf
+    /// curve only (fast: no periodic orbits).
+    pub fold_curve: bool,
+    /// How the fold curve and the flanged branch that locates its start are computed.
+    pub fold: FoldCurveSettings,
+}
+
+impl ChartSettings {
+    /// Both curves, the fold curve and its start branch with `branch` (a parameter file's
+    /// continuation settings: `continuation_steps_per_period` as the base mesh).
+    pub fn from_branch(branch: &crate::config::BranchSettings) -> Self {
+        Self {
+            fold_curve: true,
+            fold: FoldCurveSettings {
+                base_steps: branch.continuation_steps_per_period,
+                branch: *branch,
+                ..FoldCurveSettings::default()
+            },
+        }
+    }
+}
+
+impl Default for ChartSettings {
+    fn default() -> Self {
+        Self {
+            fold_curve: true,
+            fold: FoldCurveSettings::default(),
+        }
+    }
 }
 
 /// The chart.
@@ -178,7 +283,10 @@ pub struct Chart {
     pub hopf_curve_end: CurveEnd,
     /// Bautin points on the Hopf curve.
     pub bautin_points: Vec<BautinPoint>,
-    /// Where and why the fold curve ends (or why it is missing).
+    /// The fold-of-cycles curve: every accepted continuation point in order along the curve
+    /// (from its end towards `from` to its end towards `to`); empty when none was computed.
+    pub fold_curve: Vec<FoldCurvePoint>,
+    /// Where and why the fold curve ends (one entry per direction), or why it is missing.
     pub fold_curve_ends: Vec<FoldCurveEnd>,
     /// The chart at the sample values (as many as were reached).
     pub points: Vec<ChartPoint>,
@@ -350,15 +458,38 @@ impl Control<HopfCurvePoint> for HopfPhase<'_, '_> {
     }
 }
 
-/// Computes the chart of `request` for the parameter set `params`.
-///
-/// Progress is reported at least once per continuation step through `progress`; `cancelled()`
-/// is asked between steps; on cancel it returns `Ok(Chart { complete: false, .. })` with what
-/// was computed so far. Errors: a refused request ([`validate_request`]) or no Hopf point at
-/// the first value of the range.
+/// Computes the chart of `request` for the parameter set `params` with the default
+/// [`ChartSettings`] (both curves); see [`compute_chart_with`].
 pub fn compute_chart(
     params: &WheelsetParams,
     request: &ChartRequest,
+    progress: &mut dyn FnMut(&ChartProgress),
+    cancelled: &dyn Fn() -> bool,
+) -> Result<Chart, ChartError> {
+    compute_chart_with(
+        params,
+        request,
+        &ChartSettings::default(),
+        progress,
+        cancelled,
+    )
+}
+
+/// Computes the chart of `request` for the parameter set `params`: the Hopf curve, then (with
+/// [`ChartSettings::fold_curve`]) the fold phase — the fold-of-cycles curve started from the
+/// flanged branch at the subcritical sample nearest the set's own value (up to three samples
+/// are tried), its folds at the sample values set into the rows.
+///
+/// Progress is reported at least once per continuation step of either curve through
+/// `progress` (phase [`ChartPhase::HopfCurve`], then [`ChartPhase::FoldCurve`], last
+/// [`ChartPhase::Done`]); `cancelled()` is asked between steps; on cancel it returns
+/// `Ok(Chart { complete: false, .. })` with what was computed so far. Errors: a refused request
+/// ([`validate_request`]) or no Hopf point at the first value of the range; a fold curve that
+/// cannot be computed is not an error but a [`FoldCurveEnd`] saying why.
+pub fn compute_chart_with(
+    params: &WheelsetParams,
+    request: &ChartRequest,
+    settings: &ChartSettings,
     progress: &mut dyn FnMut(&ChartProgress),
     cancelled: &dyn Fn() -> bool,
 ) -> Result<Chart, ChartError> {
@@ -372,8 +503,30 @@ pub fn compute_chart(
     };
     let curve =
         hopf_curve::continue_curve(params, spec, &samples, &mut phase).map_err(ChartError::Hopf)?;
-    let complete = curve.end != CurveEnd::Cancelled;
-    let HopfPhase { progress, rows, .. } = phase;
+    let HopfPhase {
+        progress, mut rows, ..
+    } = phase;
+    let fold = if curve.end == CurveEnd::Cancelled {
+        fold_phase::FoldPhase {
+            points: Vec::new(),
+            ends: vec![FoldCurveEnd::Cancelled],
+            complete: false,
+        }
+    } else if settings.fold_curve {
+        let input = fold_phase::Inputs {
+            params,
+            spec,
+            request,
+            settings: &settings.fold,
+        };
+        fold_phase::run(&input, &mut rows, progress, cancelled)
+    } else {
+        fold_phase::FoldPhase {
+            points: Vec::new(),
+            ends: vec![FoldCurveEnd::NotComputed],
+            complete: true,
+        }
+    };
     progress(&ChartProgress {
         phase: ChartPhase::Done,
         points_done: rows.len(),
@@ -385,8 +538,9 @@ pub fn compute_chart(
         hopf_curve: curve.points,
         hopf_curve_end: curve.end,
         bautin_points: curve.bautin_points,
-        fold_curve_ends: vec![FoldCurveEnd::NotComputed],
+        fold_curve: fold.points,
+        fold_curve_ends: fold.ends,
         points: rows,
-        complete,
+        complete: fold.complete,
     })
 }

@@ -44,7 +44,9 @@ impl ChartArgs {
 /// Computes the chart of the configuration given by `--params`/`-p`; the error as text.
 pub fn compute(common: &Common, request: &ChartRequest) -> Result<Chart, String> {
     let cfg = load_config(common.params.as_deref(), &common.set)?;
-    chart::compute_chart(&cfg.wheelset, request, &mut |_| {}, &|| false).map_err(|e| e.to_string())
+    let settings = chart::ChartSettings::from_branch(&cfg.branch);
+    chart::compute_chart_with(&cfg.wheelset, request, &settings, &mut |_| {}, &|| false)
+        .map_err(|e| e.to_string())
 }
 
 /// The `chart` command.
@@ -73,26 +75,53 @@ fn opt(v: Option<f64>) -> String {
     v.map_or(String::new(), |v| format!("{v:.9}"))
 }
 
+/// The fold columns of a row (empty without a fold).
+fn fold_csv(p: &ChartPoint) -> String {
+    let Some(f) = &p.fold else {
+        return ",".repeat(FOLD_COLUMNS.matches(',').count() - 1);
+    };
+    let mu: Vec<String> = f
+        .multipliers
+        .iter()
+        .map(|m| format!("{:e}", m.norm()))
+        .collect();
+    format!(
+        "{:.12},{:.12},{:e},{:e},{:e},{}",
+        f.speed,
+        f.period,
+        f.lateral_amplitude_m,
+        f.yaw_amplitude,
+        f.flange_penetration_m,
+        mu.join(",")
+    )
+}
+
+/// The CSV header's fold columns (leading comma).
+const FOLD_COLUMNS: &str = ",fold_speed_m_s,fold_period_s,fold_lateral_amplitude_m,fold_yaw_amplitude_rad,fold_flange_penetration_m,fold_multiplier_1_abs,fold_multiplier_2_abs,fold_multiplier_3_abs,fold_multiplier_4_abs";
+
 fn row_csv(p: &ChartPoint) -> String {
     let (lo, hi) = p
         .bistable_range
         .map_or((None, None), |[a, b]| (Some(a), Some(b)));
     format!(
-        "{:e},{:.12},{},{:e},{},{},{}\n",
+        "{:e},{:.12},{},{:e},{},{},{},{}\n",
         p.parameter_value,
         p.linear_critical_speed,
         opt(p.nonlinear_critical_speed),
         p.first_lyapunov,
         regime_name(p.regime),
         opt(lo),
-        opt(hi)
+        opt(hi),
+        fold_csv(p)
     )
 }
 
-/// The chart rows as CSV (speeds in m/s), then the Bautin points as `#` comment lines.
+/// The chart rows as CSV (speeds in m/s; the fold of cycles at the row: speed m/s, period s,
+/// amplitudes m and rad, multiplier moduli), then the Bautin points and the fold curve's ends
+/// as `#` comment lines.
 pub fn csv(c: &Chart) -> String {
     let mut s = format!(
-        "{},linear_critical_speed_m_s,nonlinear_critical_speed_m_s,first_lyapunov,regime,bistable_from_m_s,bistable_to_m_s\n",
+        "{},linear_critical_speed_m_s,nonlinear_critical_speed_m_s,first_lyapunov,regime,bistable_from_m_s,bistable_to_m_s{FOLD_COLUMNS}\n",
         c.request.parameter
     );
     for p in &c.points {
@@ -103,6 +132,9 @@ pub fn csv(c: &Chart) -> String {
             "# bautin {} = {:.12e}, V0 = {:.9} m/s, l2 = {:e}\n",
             c.request.parameter, b.parameter_value, b.critical_speed, b.second_lyapunov
         );
+    }
+    for e in &c.fold_curve_ends {
+        s += &format!("# fold curve {e}\n");
     }
     s
 }
@@ -119,15 +151,28 @@ pub fn table(c: &Chart) -> String {
         if c.request.log { ", log" } else { "" }
     );
     s += &format!(
-        "{:>14} {:>14} {:>14} {:>13} {:<22} bistable (m/s)\n",
-        name, "V0 (m/s)", "nonlinear", "l1", "regime"
+        "{:>14} {:>14} {:>14} {:>13} {:<22} {:<20} {:>10} {:>10}\n",
+        name,
+        "V0 (m/s)",
+        "nonlinear",
+        "l1",
+        "regime",
+        "bistable (m/s)",
+        "fold T (s)",
+        "fold y (mm)"
     );
     for p in &c.points {
         let bi = p
             .bistable_range
             .map_or("-".into(), |[a, b]| format!("{a:.4} to {b:.4}"));
+        let (period, y) = p.fold.as_ref().map_or(("-".into(), "-".into()), |f| {
+            (
+                format!("{:.4}", f.period),
+                format!("{:.3}", f.lateral_amplitude_m * 1e3),
+            )
+        });
         s += &format!(
-            "{:>14.6e} {:>14.6} {:>14} {:>13.4e} {:<22} {bi}\n",
+            "{:>14.6e} {:>14.6} {:>14} {:>13.4e} {:<22} {bi:<20} {period:>10} {y:>10}\n",
             p.parameter_value,
             p.linear_critical_speed,
             p.nonlinear_critical_speed
@@ -147,8 +192,9 @@ pub fn table(c: &Chart) -> String {
         c.hopf_curve.len(),
         c.hopf_curve_end
     );
+    s += &format!("fold curve: {} points\n", c.fold_curve.len());
     for e in &c.fold_curve_ends {
-        s += &format!("fold curve: {e:?}\n");
+        s += &format!("fold curve {e}\n");
     }
     if !c.complete {
         s += "partial chart (cancelled)\n";
