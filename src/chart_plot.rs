@@ -36,6 +36,12 @@ fn lower(p: &ChartPoint) -> f64 {
         .min(p.linear_critical_speed)
 }
 
+/// `c` laid over white with opacity `a`, as an opaque colour.
+fn tint(c: RGBColor, a: f64) -> ShapeStyle {
+    let m = |v: u8| (255.0 - a * (255.0 - v as f64)).round() as u8;
+    RGBColor(m(c.0), m(c.1), m(c.2)).filled()
+}
+
 /// One quadrilateral band between two rows, from `lo` to `hi` (m/s).
 fn band(x: (f64, f64), lo: (f64, f64), hi: (f64, f64)) -> Vec<(f64, f64)> {
     vec![(x.0, lo.0), (x.1, lo.1), (x.1, hi.1), (x.0, hi.0)]
@@ -88,9 +94,10 @@ fn segment<DB: DrawingBackend>(
     } else {
         STABLE
     };
-    chart.draw_series([Polygon::new(band(x, (0.0, 0.0), nl), below.mix(0.45))])?;
-    chart.draw_series([Polygon::new(band(x, nl, v0), BISTABLE.mix(0.6))])?;
-    chart.draw_series([Polygon::new(band(x, v0, (ymax, ymax)), HUNTING.mix(0.35))])?;
+    // opaque fills (a translucent one leaves seams where neighbouring bands meet)
+    chart.draw_series([Polygon::new(band(x, (0.0, 0.0), nl), tint(below, 0.45))])?;
+    chart.draw_series([Polygon::new(band(x, nl, v0), tint(BISTABLE, 0.6))])?;
+    chart.draw_series([Polygon::new(band(x, v0, (ymax, ymax)), tint(HUNTING, 0.35))])?;
     Ok(())
 }
 
@@ -113,11 +120,9 @@ fn draw_curves<DB: DrawingBackend>(
         c.request.from.min(c.request.to),
         c.request.from.max(c.request.to),
     );
-    let nl: Vec<(f64, f64)> = c
-        .fold_curve
-        .iter()
-        .filter(|f| (lo..=hi).contains(&f.parameter_value))
-        .map(|f| (xpos(c, f.parameter_value), f.speed))
+    let nl: Vec<(f64, f64)> = fold_line(c, (lo, hi))
+        .into_iter()
+        .map(|(v, speed)| (xpos(c, v), speed))
         .collect();
     if !nl.is_empty() {
         chart
@@ -140,6 +145,31 @@ fn draw_curves<DB: DrawingBackend>(
         )])?;
     }
     Ok(())
+}
+
+/// The fold curve as a line `(parameter value, fold speed)` within `[lo, hi]`: its
+/// continuation points and, where the curve is a graph over the parameter (monotone along
+/// it), the rows' folds merged in by value (denser where the continuation steps are long).
+fn fold_line(c: &Chart, (lo, hi): (f64, f64)) -> Vec<(f64, f64)> {
+    let curve: Vec<(f64, f64)> = c
+        .fold_curve
+        .iter()
+        .map(|f| (f.parameter_value, f.speed))
+        .collect();
+    let monotone =
+        curve.windows(2).all(|w| w[0].0 < w[1].0) || curve.windows(2).all(|w| w[0].0 > w[1].0);
+    let mut line = curve;
+    if monotone {
+        line.extend(
+            c.points
+                .iter()
+                .filter_map(|r| r.fold.as_ref().map(|f| (f.parameter_value, f.speed))),
+        );
+        line.sort_by(|a, b| a.0.total_cmp(&b.0));
+        line.dedup_by(|a, b| a.0 == b.0);
+    }
+    line.retain(|(v, _)| (lo..=hi).contains(v));
+    line
 }
 
 /// The fold curve's ends inside the range that are not the range's own ends (a Bautin point,
