@@ -133,7 +133,7 @@ impl fmt::Display for OdeError {
                  the closed-form solution of a linear oscillator, {tolerance:.0e} allowed): this \
                  build of hopf-wheelset was miscompiled and would give wrong numbers. Build the \
                  crate at opt-level 2 or lower, e.g. in the Cargo.toml of the program: \
-                 [profile.release.package.hopf-wheelset] opt-level = 2 (README, \"Known compiler issue\")"
+                 [profile.release.package.hopf_wheelset] opt-level = 2 (README, \"Known compiler issue\")"
             ),
         }
     }
