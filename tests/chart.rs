@@ -296,7 +296,9 @@ fn chart_rows_fold_speeds_agree_with_folds_located_one_parameter_wise() {
         );
         assert!(f.speed < row.linear_critical_speed);
     }
-    // rows away from the start (p3 = 1.9e6, nearest the file's 2e6) and the start itself
+    // rows away from the start (p3 = 1.9e6, nearest the file's 2e6: the same branch's fold,
+    // equal to round-off, not an independent check) and the start itself. Measured (2026-12-16):
+    // 1.9e-11 (1.6e6) and 6.1e-13 (2.5e6) in speed, 1.8e-11 and 1.6e-12 in period
     for k in [0, 1, 3] {
         let row = &c.points[k];
         let f = row.fold.as_ref().unwrap();
@@ -304,6 +306,13 @@ fn chart_rows_fold_speeds_agree_with_folds_located_one_parameter_wise() {
             .unwrap()
             .unwrap();
         let what = format!("p3 = {}", row.parameter_value);
+        println!(
+            "{what}: fold {:.12} m/s, one-parameter {:.12} m/s: speed {:.1e}, period {:.1e} relative",
+            f.speed,
+            one.speed,
+            rel(f.speed, one.speed),
+            rel(f.period, one.period)
+        );
         assert!(
             rel(f.speed, one.speed) < 1e-8,
             "{what}: chart {:.12} vs one-parameter {:.12} m/s",
