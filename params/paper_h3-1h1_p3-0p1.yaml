@@ -33,3 +33,8 @@
     continuation_max_points: 2000  # cap on the number of continuation points [1]
     branch_method: 0  # 0 = Weber's algorithm (paper), 1 = continuation [1]
     weber_acceleration: 0  # 0 = chord iteration (44) as in the paper, 1 = Newton on the same unknowns [1]
+    speed_source: 2  # node only: forward speed input, 0 = ~/forward_speed, 1 = ~/odom, 2 = both (the latest sample wins) [1]
+    hunting_state_rate: 50.0  # node only: most ~/hunting_state messages per second (the latest sample wins) [Hz]
+    diagnostics_rate: 1.0  # node only: /diagnostics messages per second [Hz]
+    speed_timeout: 5.0  # node only: /diagnostics is STALE after this long without a valid speed [s]
+    max_forward_speed: 200.0  # node only: speed samples of larger magnitude are ignored as absurd [m/s]

@@ -91,6 +91,59 @@ macro_rules! code_conversions {
 }
 code_conversions!(WeberAcceleration);
 code_conversions!(BranchMethod);
+code_conversions!(SpeedSource);
+
+/// Which input topic the node's live monitor takes the forward speed from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(into = "u8", try_from = "u8")]
+pub enum SpeedSource {
+    /// `~/forward_speed` (`std_msgs/Float64`) only (ROS/YAML code 0).
+    ForwardSpeed,
+    /// `~/odom` (`nav_msgs/Odometry`, `twist.twist.linear.x`) only (code 1).
+    Odom,
+    /// Both; the latest sample wins (code 2).
+    #[default]
+    Both,
+}
+
+impl Choice for SpeedSource {
+    const ALL: &'static [(Self, &'static str)] = &[
+        (SpeedSource::ForwardSpeed, "forward_speed"),
+        (SpeedSource::Odom, "odom"),
+        (SpeedSource::Both, "both, the latest wins"),
+    ];
+    fn code(self) -> usize {
+        self as usize
+    }
+}
+
+/// Settings of the node's live monitor (issue 13): not part of the computation, so a change
+/// makes no new parameter revision and is not in the parameter hash.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MonitorSettings {
+    /// The input topic(s) of the forward speed.
+    pub speed_source: SpeedSource,
+    /// Most `~/hunting_state` messages per second (Hz); samples in between: the latest wins.
+    pub hunting_state_rate: f64,
+    /// `/diagnostics` messages per second (Hz).
+    pub diagnostics_rate: f64,
+    /// Diagnostics are STALE when no valid speed arrived for this long (s).
+    pub speed_timeout: f64,
+    /// Speeds of larger magnitude are ignored as absurd (m/s).
+    pub max_forward_speed: f64,
+}
+
+impl Default for MonitorSettings {
+    fn default() -> Self {
+        Self {
+            speed_source: SpeedSource::Both,
+            hunting_state_rate: 50.0,
+            diagnostics_rate: 1.0,
+            speed_timeout: 5.0,
+            max_forward_speed: 200.0,
+        }
+    }
+}
 
 /// Settings of the branch computation and of the time-series simulation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -191,6 +244,9 @@ pub struct Config {
     pub wheelset: WheelsetParams,
     /// The algorithm and simulation settings.
     pub branch: BranchSettings,
+    /// The node's live monitor (not part of the computation).
+    #[serde(default)]
+    pub monitor: MonitorSettings,
 }
 
 /// Whether a parameter is a real number or a count.
@@ -209,6 +265,25 @@ pub enum Group {
     Wheelset,
     /// [`Config::branch`]: algorithm and simulation settings.
     Settings,
+    /// [`Config::monitor`]: the node's live monitor; not part of the computation (no new
+    /// parameter revision, not in the parameter hash).
+    Monitor,
+}
+
+impl Group {
+    /// Whether the group's parameters enter the computation (they make a parameter revision
+    /// and its hash): everything but [`Group::Monitor`].
+    pub fn computation(self) -> bool {
+        self != Group::Monitor
+    }
+}
+
+impl Config {
+    /// Whether `self` and `other` differ only in parameters outside the computation
+    /// ([`Group::Monitor`]).
+    pub fn same_computation(&self, other: &Config) -> bool {
+        self.wheelset == other.wheelset && self.branch == other.branch
+    }
 }
 
 /// One end of the allowed interval of a real parameter.
@@ -354,6 +429,22 @@ macro_rules! setting {
             why: $why,
             group: Group::Settings,
             slot: $slot!(branch.$f),
+        }
+    };
+}
+
+/// A monitor setting (of [`MonitorSettings`], the field of the same name).
+macro_rules! monitor {
+    ($f:ident, $u:literal, $kind:ident, $rule:expr, $why:literal, $slot:ident, $d:literal) => {
+        ParamSpec {
+            name: stringify!($f),
+            unit: $u,
+            description: $d,
+            kind: ParamKind::$kind,
+            rule: $rule,
+            why: $why,
+            group: Group::Monitor,
+            slot: $slot!(monitor.$f),
         }
     };
 }
@@ -609,6 +700,60 @@ pub const PARAMS: &[ParamSpec] = &[
         "",
         choice,
         "0 = chord iteration (44) as in the paper, 1 = Newton on the same unknowns"
+    ),
+    monitor!(
+        speed_source,
+        "1",
+        Integer,
+        Rule::Choice(&["forward_speed", "odom", "both, the latest wins"]),
+        "",
+        choice,
+        "node only: forward speed input, 0 = ~/forward_speed, 1 = ~/odom, 2 = both (the latest sample wins)"
+    ),
+    monitor!(
+        hunting_state_rate,
+        "Hz",
+        Double,
+        Rule::Real {
+            min: Bound::Exclusive(0.0),
+            max: Bound::Inclusive(1000.0)
+        },
+        "",
+        real,
+        "node only: most ~/hunting_state messages per second (the latest sample wins)"
+    ),
+    monitor!(
+        diagnostics_rate,
+        "Hz",
+        Double,
+        Rule::Real {
+            min: Bound::Exclusive(0.0),
+            max: Bound::Inclusive(100.0)
+        },
+        "",
+        real,
+        "node only: /diagnostics messages per second"
+    ),
+    monitor!(
+        speed_timeout,
+        "s",
+        Double,
+        Rule::Real {
+            min: Bound::Exclusive(0.0),
+            max: Bound::Inclusive(3600.0)
+        },
+        "",
+        real,
+        "node only: /diagnostics is STALE after this long without a valid speed"
+    ),
+    monitor!(
+        max_forward_speed,
+        "m/s",
+        Double,
+        POSITIVE,
+        "",
+        real,
+        "node only: speed samples of larger magnitude are ignored as absurd"
     ),
 ];
 
@@ -1078,7 +1223,7 @@ fn check_set_rules(p: &WheelsetParams, changed: &[&str]) -> Result<(), ParamErro
             let value = spec(parameter).map_or(f64::NAN, |s| {
                 s.get(&Config {
                     wheelset: *p,
-                    branch: BranchSettings::default(),
+                    ..Config::default()
                 })
             });
             return Err(ParamError {
@@ -1104,7 +1249,7 @@ impl WheelsetParams {
     pub fn validate_change(&self, changed: &[&str]) -> Result<(), ParamError> {
         let c = Config {
             wheelset: *self,
-            branch: BranchSettings::default(),
+            ..Config::default()
         };
         for p in PARAMS.iter().filter(|p| p.group == Group::Wheelset) {
             p.check(&c)?;
@@ -1239,7 +1384,7 @@ mod tests {
     fn every_field_of_the_set_has_exactly_one_row() {
         // a field added without its row (or a row without its field) fails here
         let j = serde_json::to_value(Config::default()).unwrap();
-        let mut fields: Vec<String> = ["wheelset", "branch"]
+        let mut fields: Vec<String> = ["wheelset", "branch", "monitor"]
             .iter()
             .flat_map(|g| j[g].as_object().unwrap().keys().cloned())
             .collect();
@@ -1251,6 +1396,7 @@ mod tests {
             let g = match p.group {
                 Group::Wheelset => "wheelset",
                 Group::Settings => "branch",
+                Group::Monitor => "monitor",
             };
             assert_eq!(j[g][p.name].as_f64(), Some(p.default_value()), "{}", p.name);
         }

@@ -58,8 +58,8 @@ fn late_joiner_gets_hopf_point_branch_and_time_series_equal_to_the_cli() {
         .iter()
         .map(|v| v.as_str().unwrap())
         .collect();
-    let specs: Vec<&str> = hopf_wheelset::config::PARAMS
-        .iter()
+    // the computation's parameters (the monitor's settings are the node's, outside it)
+    let specs: Vec<&str> = hopf_wheelset::ros::messages::computation_params()
         .map(|p| p.name)
         .collect();
     assert_eq!(names, specs);

@@ -299,3 +299,551 @@ fn flange_parameters_are_refused_over_ros_and_the_node_keeps_serving() {
     assert_eq!(r["source"], "continued_branch", "{r}");
     assert_eq!(r["parameters_revision"], 1, "{r}");
 }
+
+// ---- issue 13: live monitoring ---------------------------------------------------------------
+
+/// A float of the peer's JSON (non-finite ones come as Python's repr: "nan", "inf").
+fn fl(v: &Value) -> f64 {
+    match v {
+        Value::String(s) => s.parse().unwrap_or_else(|_| panic!("not a number: {v}")),
+        _ => f(v),
+    }
+}
+
+/// The flanged branch of `file` as the node computes it, and its problem's exact orbits.
+struct Core {
+    cfg: Config,
+    branch: hopf_wheelset::flange_branch::FlangeBranch,
+}
+
+impl Core {
+    fn new(file: &str) -> Self {
+        let cfg = load(file);
+        let branch = hopf_wheelset::ros::critical::compute(&cfg).unwrap();
+        Self { cfg, branch }
+    }
+
+    /// The stable orbit of largest max|y| at `speed` (Newton shooting at exactly that speed on
+    /// the contact mesh), if any.
+    fn stable_orbit(&self, speed: f64) -> Option<hopf_wheelset::flange_branch::FlangePoint> {
+        let prob = Problem::new(
+            &self.cfg.wheelset,
+            &self.branch.hopf,
+            self.cfg.branch.continuation_steps_per_period,
+        );
+        prob.orbits_at_speed(&self.branch, speed)
+            .unwrap()
+            .into_iter()
+            .filter(|o| o.stable)
+            .max_by(|a, b| a.lateral_amplitude_m.total_cmp(&b.lateral_amplitude_m))
+    }
+}
+
+/// The regime constant expected at `speed` from the critical speeds message `c`.
+fn expected_regime(speed: f64, c: &Value) -> u64 {
+    let (v0, vn) = (
+        fl(&c["linear_critical_speed"]),
+        fl(&c["nonlinear_critical_speed"]),
+    );
+    if speed >= v0 {
+        2
+    } else if speed >= vn {
+        1
+    } else {
+        0
+    }
+}
+
+/// `xs` without repeats of the same value in a row.
+fn runs<T: PartialEq + Copy>(xs: impl IntoIterator<Item = T>) -> Vec<T> {
+    let mut out: Vec<T> = Vec::new();
+    for x in xs {
+        if out.last() != Some(&x) {
+            out.push(x);
+        }
+    }
+    out
+}
+
+/// `|got − want| ≤ bound` for the quantity `what` of the state `s`.
+fn within_bound(what: &str, s: &Value, got: f64, bound: f64, want: f64) -> f64 {
+    let err = (got - want).abs();
+    assert!(
+        err <= bound,
+        "{what} at {} m/s: {got} vs {want}: error {err:e} > bound {bound:e}",
+        s["speed"]
+    );
+    err / bound
+}
+
+/// Checks every hunting state of a ramp `out` against the critical speeds `c` and the core's
+/// exact orbits, and the get_orbit answers against the states at the same speeds; returns the
+/// largest error/bound ratio.
+fn check_states(out: &Value, c: &Value, core: &Core, input: &str) -> f64 {
+    let published: Vec<f64> = out["published"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| fl(&p["speed"]))
+        .collect();
+    let states: Vec<&Value> = out["states"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| published.contains(&fl(&s["measured_speed"])))
+        .collect();
+    // best effort in, on loopback: nearly all arrive (all, on an idle machine)
+    assert!(
+        states.len() * 10 >= published.len() * 9,
+        "{} states for {} samples",
+        states.len(),
+        published.len()
+    );
+    let mut worst = 0.0f64;
+    for s in &states {
+        let v = fl(&s["speed"]);
+        assert_eq!(v, fl(&s["measured_speed"]).abs(), "speed is |V|: {s}");
+        assert_eq!(s["source"], input);
+        assert_eq!(s["regime"].as_u64(), Some(expected_regime(v, c)), "{s}");
+        assert_eq!(s["linear_critical_speed"], c["linear_critical_speed"]);
+        assert_eq!(s["nonlinear_critical_speed"], c["nonlinear_critical_speed"]);
+        assert_eq!(
+            fl(&s["margin"]),
+            fl(&c["nonlinear_critical_speed"]) - v,
+            "{s}"
+        );
+        assert_eq!(s["parameters_revision"], 0);
+        assert_eq!(s["latest_revision"], 0);
+        let exact = core.stable_orbit(v);
+        assert_eq!(s["has_orbit"].as_bool(), Some(exact.is_some()), "{s}");
+        if let Some(x) = exact {
+            let q = |k: &str| fl(&s[k]);
+            worst = worst
+                .max(within_bound(
+                    "max|y|",
+                    s,
+                    q("lateral_amplitude"),
+                    q("lateral_amplitude_error"),
+                    x.lateral_amplitude_m,
+                ))
+                .max(within_bound(
+                    "max|θ|",
+                    s,
+                    q("yaw_amplitude"),
+                    q("yaw_amplitude_error"),
+                    x.yaw_amplitude,
+                ))
+                .max(within_bound(
+                    "period",
+                    s,
+                    q("period"),
+                    q("period_error"),
+                    x.period,
+                ));
+            assert_eq!(q("frequency"), 1.0 / q("period"));
+        } else {
+            assert!(fl(&s["lateral_amplitude"]).is_nan(), "{s}");
+        }
+    }
+    // the regime sequence of the ramp 0.8 V0 → 1.5 V0
+    assert_eq!(
+        runs(states.iter().map(|s| s["regime"].as_u64().unwrap())),
+        [0, 1, 2]
+    );
+    // ~/get_orbit at the same speeds: its stable orbit is the state's within the bound
+    let orbits = out["orbits"].as_array().unwrap();
+    let mut compared = 0;
+    for o in orbits {
+        let v = fl(&o["speed"]);
+        let Some(s) = states.iter().find(|s| fl(&s["speed"]) == v) else {
+            continue;
+        };
+        let stable = o["orbits"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|x| x["stable"] == true)
+            .max_by(|a, b| fl(&a["lateral_amplitude_m"]).total_cmp(&fl(&b["lateral_amplitude_m"])));
+        assert_eq!(s["has_orbit"].as_bool(), Some(stable.is_some()), "{s}\n{o}");
+        if let Some(x) = stable {
+            let q = |k: &str| fl(&s[k]);
+            within_bound(
+                "max|y| vs get_orbit",
+                s,
+                q("lateral_amplitude"),
+                q("lateral_amplitude_error"),
+                fl(&x["lateral_amplitude_m"]),
+            );
+            within_bound(
+                "period vs get_orbit",
+                s,
+                q("period"),
+                q("period_error"),
+                fl(&x["period"]),
+            );
+            compared += 1;
+        }
+    }
+    assert!(
+        orbits.is_empty() || compared >= 3,
+        "{compared} get_orbit answers compared"
+    );
+    worst
+}
+
+/// The value of key `k` in a DiagnosticStatus's key/value pairs.
+fn value<'a>(st: &'a Value, k: &str) -> Option<&'a str> {
+    st["values"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|kv| kv["key"] == k)
+        .and_then(|kv| kv["value"].as_str())
+}
+
+/// Checks the `/diagnostics` of a ramp: one status named after the node, OK → WARN → ERROR
+/// while the ramp runs (each level that of the regime at the speed it reports), STALE within
+/// `timeout` + a period + 1 s after the publisher stopped, published at `rate`.
+fn check_diagnostics(out: &Value, c: &Value, rate: f64, timeout: f64) {
+    let diags: Vec<&Value> = out["diagnostics"].as_array().unwrap().iter().collect();
+    let stopped = fl(&out["stopped_at"]);
+    let mut levels = Vec::new();
+    for d in &diags {
+        let sts = d["status"].as_array().unwrap();
+        assert_eq!(sts.len(), 1, "{d}");
+        let st = &sts[0];
+        assert_eq!(st["name"], "hopf_wheelset");
+        let level = st["level"].as_u64().unwrap();
+        let msg = st["message"].as_str().unwrap();
+        if let Some(v) = value(st, "speed (m/s)").map(|v| v.parse::<f64>().unwrap()) {
+            for k in [
+                "linear critical speed V0 (m/s)",
+                "nonlinear critical speed (m/s)",
+                "margin to the nonlinear critical speed (m/s)",
+                "lateral amplitude (m)",
+                "yaw amplitude (rad)",
+                "period (s)",
+                "frequency (Hz)",
+                "speed age (s)",
+            ] {
+                assert!(value(st, k).is_some(), "no `{k}` in {st}");
+            }
+            if level != 3 {
+                let want = expected_regime(v, c);
+                assert_eq!(level, want, "{st}");
+                let words = [
+                    "stable: ",
+                    "bistable: flange hunting possible after a disturbance, ",
+                    "hunting: ",
+                ][want as usize];
+                assert!(msg.starts_with(words), "{msg}");
+                if want == 1 {
+                    assert!(msg.contains("m/s below V0"), "{msg}");
+                }
+            }
+        }
+        levels.push((fl(&d["received"]), level));
+    }
+    let during: Vec<u64> = runs(
+        levels
+            .iter()
+            .filter(|(t, l)| *t < stopped && *l != 3)
+            .map(|(_, l)| *l),
+    );
+    assert_eq!(during, [0, 1, 2], "levels while the ramp ran: {levels:?}");
+    let stale = levels
+        .iter()
+        .find(|(t, l)| *t > stopped && *l == 3)
+        .unwrap_or_else(|| panic!("no STALE after the publisher stopped: {levels:?}"));
+    let delay = stale.0 - stopped;
+    assert!(
+        delay > timeout - 0.5 && delay < timeout + 1.0 / rate + 1.0,
+        "STALE {delay:.2} s after the last sample (timeout {timeout} s)"
+    );
+    assert_eq!(levels.last().unwrap().1, 3);
+    // the rate: median interval within 20 % of 1/rate
+    let mut dt: Vec<f64> = levels.windows(2).map(|w| w[1].0 - w[0].0).collect();
+    dt.sort_by(f64::total_cmp);
+    let med = dt[dt.len() / 2];
+    assert!(
+        (med * rate - 1.0).abs() < 0.2,
+        "/diagnostics every {med:.3} s, not 1/{rate} s"
+    );
+}
+
+/// The node on the worn profile with `extra` ros-args, once its critical speeds are computed;
+/// with the critical speeds message.
+fn monitored_node(domain: u16, extra: &[&str]) -> (NodeProc, Value) {
+    let file = root().join(WORN);
+    let mut args = vec!["--params-file", file.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let node = NodeProc::start(domain, &args);
+    node.wait_log("critical speeds:");
+    let c = monitor(&node, &["critical", "/hopf_wheelset"]);
+    (node, c)
+}
+
+#[test]
+fn a_speed_ramp_on_forward_speed_gives_regimes_amplitudes_and_diagnostics() {
+    if !ready("ros_monitor_forward_speed_ramp") {
+        return;
+    }
+    let (rate, timeout) = (10.0, 1.5);
+    let (node, c) = monitored_node(
+        73,
+        &["-p", "diagnostics_rate:=10.0", "-p", "speed_timeout:=1.5"],
+    );
+    let core = Core::new(WORN);
+    let v0 = fl(&c["linear_critical_speed"]).to_string();
+    let out = monitor(
+        &node,
+        &[
+            "ramp",
+            "/hopf_wheelset",
+            "--v0",
+            &v0,
+            "--steps",
+            "50",
+            "--period",
+            "0.08",
+            "--orbit-every",
+            "4",
+            "--bad",
+            "--linger",
+            "3.0",
+        ],
+    );
+    let worst = check_states(&out, &c, &core, "forward_speed");
+    eprintln!("forward_speed ramp: largest error/bound {worst:.3}");
+    check_diagnostics(&out, &c, rate, timeout);
+    // Float64 has no stamp: the state's is the time of receipt
+    let s = &out["states"][0];
+    assert!(
+        s["header"]["stamp"]["sec"].as_u64().unwrap() > 1_000_000_000,
+        "{s}"
+    );
+    // NaN, ±inf and 1e6 m/s were ignored, with one warning (the next is 5 s later at the
+    // earliest)
+    for s in out["states"].as_array().unwrap() {
+        let v = fl(&s["measured_speed"]);
+        assert!(v.is_finite() && v.abs() < 1e3, "{s}");
+    }
+    let log = node.log();
+    let warned: Vec<&str> = log
+        .lines()
+        .filter(|l| l.contains("forward speed sample"))
+        .collect();
+    assert_eq!(warned.len(), 1, "{log}");
+    assert!(
+        warned[0].contains("NaN m/s on /hopf_wheelset/forward_speed")
+            && warned[0].contains("max_forward_speed = 200 m/s"),
+        "{}",
+        warned[0]
+    );
+}
+
+#[test]
+fn a_backward_ramp_on_odom_from_a_best_effort_publisher_is_monitored() {
+    if !ready("ros_monitor_odom_ramp") {
+        return;
+    }
+    // odom only: the decoy speeds on ~/forward_speed must not count; the default 1 Hz
+    let (rate, timeout) = (1.0, 2.0);
+    let (node, c) = monitored_node(74, &["-p", "speed_source:=1", "-p", "speed_timeout:=2.0"]);
+    let core = Core::new(WORN);
+    let v0 = fl(&c["linear_critical_speed"]).to_string();
+    let out = monitor(
+        &node,
+        &[
+            "ramp",
+            "/hopf_wheelset",
+            "--v0",
+            &v0,
+            "--topic",
+            "odom",
+            "--best-effort",
+            "--negative",
+            "--decoy",
+            "0.5",
+            "--steps",
+            "100",
+            "--period",
+            "0.1",
+            "--linger",
+            "3.5",
+        ],
+    );
+    let worst = check_states(&out, &c, &core, "odom");
+    eprintln!("odom ramp: largest error/bound {worst:.3}");
+    check_diagnostics(&out, &c, rate, timeout);
+    let published = out["published"].as_array().unwrap();
+    for s in out["states"].as_array().unwrap() {
+        assert!(fl(&s["measured_speed"]) < 0.0, "running backwards: {s}");
+        assert_ne!(
+            fl(&s["speed"]),
+            0.5,
+            "a decoy on ~/forward_speed counted: {s}"
+        );
+        // the stamp is the Odometry's: 1000 + the sample's number, 7 ns
+        let stamp = &s["header"]["stamp"];
+        let k = stamp["sec"].as_u64().unwrap() - 1000;
+        assert_eq!(stamp["nanosec"], 7);
+        assert_eq!(s["header"]["frame_id"], "odom");
+        if k > 0 {
+            assert_eq!(
+                published[k as usize - 1]["speed"],
+                s["measured_speed"],
+                "{s}"
+            );
+        }
+    }
+}
+
+#[test]
+fn remapped_monitor_names_are_followed() {
+    if !ready("ros_monitor_remapped") {
+        return;
+    }
+    // absolute and relative targets (a relative TO is in the node's namespace, here /), a
+    // relative FROM (`hopf_wheelset/odom` is the node's ~/odom in namespace /)
+    let (node, c) = monitored_node(
+        75,
+        &[
+            "-r",
+            "~/forward_speed:=/vehicle/speed",
+            "-r",
+            "~/hunting_state:=vehicle/hunting",
+            "-r",
+            "/diagnostics:=/vehicle/diagnostics",
+            "-r",
+            "hopf_wheelset/odom:=/vehicle/odom",
+            "-p",
+            "diagnostics_rate:=10.0",
+        ],
+    );
+    let log = node.log();
+    let line = log.lines().find(|l| l.contains("monitoring:")).unwrap();
+    assert!(
+        line.contains(
+            "forward speed from /vehicle/speed and /vehicle/odom, publishing /vehicle/hunting and /vehicle/diagnostics"
+        ),
+        "{line}"
+    );
+    let v0 = fl(&c["linear_critical_speed"]).to_string();
+    for (topic, speed_topic) in [
+        ("forward_speed", "/vehicle/speed"),
+        ("odom", "/vehicle/odom"),
+    ] {
+        let out = monitor(
+            &node,
+            &[
+                "ramp",
+                "/hopf_wheelset",
+                "--v0",
+                &v0,
+                "--topic",
+                topic,
+                "--from",
+                "1.1",
+                "--to",
+                "1.2",
+                "--steps",
+                "5",
+                "--period",
+                "0.1",
+                "--speed-topic",
+                speed_topic,
+                "--state-topic",
+                "/vehicle/hunting",
+                "--diag-topic",
+                "/vehicle/diagnostics",
+            ],
+        );
+        let states = out["states"].as_array().unwrap();
+        assert!(states.len() >= 5, "{topic}: {out}");
+        assert!(states
+            .iter()
+            .all(|s| s["regime"] == 2 && s["source"] == topic));
+        let d = out["diagnostics"].as_array().unwrap();
+        assert!(
+            d.iter().any(|d| d["status"][0]["level"] == 2),
+            "{topic}: no ERROR on /vehicle/diagnostics: {d:?}"
+        );
+    }
+}
+
+#[test]
+fn a_burst_of_ten_thousand_speeds_leaves_the_node_responsive_and_its_memory_flat() {
+    if !ready("ros_monitor_burst") {
+        return;
+    }
+    let (node, c) = monitored_node(76, &[]);
+    let v0 = fl(&c["linear_critical_speed"]).to_string();
+    // run-time settings: refused out of range with the rule, accepted without a new revision
+    let got = peer(
+        &node,
+        &["set", "/hopf_wheelset", "hunting_state_rate", "0.0"],
+    );
+    let r = &got["results"][0];
+    assert_eq!(r["successful"], false, "{got}");
+    assert!(
+        r["reason"]
+            .as_str()
+            .unwrap()
+            .contains("invalid parameter `hunting_state_rate` = 0: must be positive"),
+        "{got}"
+    );
+    let got = peer(
+        &node,
+        &["set", "/hopf_wheelset", "hunting_state_rate", "20.0"],
+    );
+    assert_eq!(got["results"][0]["successful"], true, "{got}");
+    // a warm-up burst (the DDS caches and the allocator settle), then the measured one
+    let burst = || {
+        monitor(
+            &node,
+            &[
+                "burst",
+                "/hopf_wheelset",
+                "--v0",
+                &v0,
+                "--count",
+                "10000",
+                "--seconds",
+                "1.0",
+            ],
+        )
+    };
+    burst();
+    let rss0 = node.rss_kb();
+    let out = burst();
+    let rss1 = node.rss_kb();
+    let sent_in = fl(&out["sent_in"]);
+    let states = out["states_during"].as_u64().unwrap();
+    let answer = &out["answer"];
+    let trip = fl(&answer["round_trip"]);
+    eprintln!(
+        "burst: 10000 samples in {sent_in:.2} s, {states} states, get_orbit answered in {:.1} ms after it, VmRSS {rss0} -> {rss1} kB",
+        trip * 1e3
+    );
+    assert_eq!(answer["success"], true, "{answer}");
+    // responsive: the service call right after the burst is answered within 1 s (it takes
+    // 10–50 ms: Newton shooting on the contact mesh)
+    assert!(trip < 1.0, "get_orbit took {trip:.2} s after the burst");
+    // the rate limit (20 Hz now) holds during the burst, and the node kept publishing
+    assert!(
+        (states as f64) <= 20.0 * (sent_in + 0.6) + 2.0,
+        "{states} states in {sent_in:.2} s at 20 Hz"
+    );
+    assert!(states >= 5, "{states} states during the burst");
+    // flat memory: within 2 MB over 10 000 samples
+    assert!(
+        rss1 <= rss0 + 2048,
+        "VmRSS {rss0} kB -> {rss1} kB over a burst of 10000 samples"
+    );
+    assert!(
+        !node.log().contains("parameter revision 1"),
+        "a monitor setting made a new revision:\n{}",
+        node.log()
+    );
+}

@@ -28,3 +28,4 @@ float64 yaw_amplitude_error        # bound on that of yaw_amplitude (rad)
 float64 period_error               # bound on that of period (s)
 float64 threshold_lateral_amplitude  # BISTABLE: max|y| of the unstable orbit (m), the size of disturbance that starts hunting; NaN otherwise
 uint32 parameters_revision         # parameter set of the branch used (see HopfPoint)
+uint32 latest_revision             # newest accepted parameter revision; > parameters_revision: its branch is being computed and this state is from the older one

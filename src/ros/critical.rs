@@ -21,6 +21,8 @@ use std::time::Instant;
 pub struct Critical {
     /// Its parameter revision.
     pub revision: u32,
+    /// Whether the revision has a flange (`flange_stiffness > 0`).
+    pub flange: bool,
     /// The branch, or why it failed.
     pub branch: Result<FlangeBranch, String>,
     /// The branch ready for the monitor's queries (when it did not fail).
@@ -119,6 +121,7 @@ pub async fn compute_step(
     let table = table.or_else(|| branch.as_ref().ok().map(Table::new));
     let critical = Arc::new(Critical {
         revision: job.revision,
+        flange,
         branch,
         table,
     });

@@ -134,11 +134,17 @@ pub struct ParamsId {
     pub hash: u64,
 }
 
-/// FNV-1a 64 over the IEEE-754 bits of every parameter value, in [`PARAMS`] order: equal sets
-/// give equal hashes on every machine.
+/// The parameters of the computation, in [`PARAMS`] order (not the node's monitor settings,
+/// [`crate::config::Group::Monitor`]).
+pub fn computation_params() -> impl Iterator<Item = &'static crate::config::ParamSpec> {
+    PARAMS.iter().filter(|p| p.group.computation())
+}
+
+/// FNV-1a 64 over the IEEE-754 bits of every parameter value of the computation, in [`PARAMS`]
+/// order: equal sets give equal hashes on every machine.
 pub fn parameters_hash(config: &Config) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for p in PARAMS {
+    for p in PARAMS.iter().filter(|p| p.group.computation()) {
         let v = config.get(p.name).unwrap_or(f64::NAN);
         for b in v.to_bits().to_le_bytes() {
             h ^= u64::from(b);
@@ -243,9 +249,8 @@ impl HopfPoint {
             header,
             parameters_revision: id.revision,
             parameters_hash: id.hash,
-            parameter_names: PARAMS.iter().map(|p| p.name.to_string()).collect(),
-            parameter_values: PARAMS
-                .iter()
+            parameter_names: computation_params().map(|p| p.name.to_string()).collect(),
+            parameter_values: computation_params()
                 .map(|p| config.get(p.name).unwrap_or(f64::NAN))
                 .collect(),
             gamma0: h.gamma0,
@@ -791,7 +796,12 @@ mod tests {
             b = a;
             let v = b.get(p.name).unwrap();
             b.set(p.name, v + 1.0).unwrap();
-            assert_ne!(parameters_hash(&a), parameters_hash(&b), "{}", p.name);
+            if p.group.computation() {
+                assert_ne!(parameters_hash(&a), parameters_hash(&b), "{}", p.name);
+            } else {
+                // the monitor's settings are not part of the computation
+                assert_eq!(parameters_hash(&a), parameters_hash(&b), "{}", p.name);
+            }
         }
     }
 

@@ -18,13 +18,17 @@
 //! - [`critical`]: the critical speeds step of the worker (`~/critical_speeds`, the flanged
 //!   branch `~/get_orbit` answers from with a flange);
 //! - [`monitor_msgs`]: the critical-speed and monitoring messages, and the standard ones the
-//!   monitor reads and writes.
+//!   monitor reads and writes;
+//! - [`monitor`]: live monitoring: the forward speed in, `~/hunting_state` out;
+//! - [`diagnostics`]: the node's status on `/diagnostics`.
 
 pub mod args;
 pub mod critical;
+pub mod diagnostics;
 pub mod duplicate;
 pub mod log;
 pub mod messages;
+pub mod monitor;
 pub mod monitor_msgs;
 pub mod names;
 pub mod node;

@@ -198,6 +198,8 @@ pub struct HuntingState {
     pub threshold_lateral_amplitude: f64,
     /// parameter set of the branch used
     pub parameters_revision: u32,
+    /// newest accepted parameter revision
+    pub latest_revision: u32,
 }
 impl Message for HuntingState {}
 

@@ -146,6 +146,7 @@ async fn run(
     // every topic, service and action name of the node is made by this resolver (remapping)
     let names = ros.resolver();
     let endpoints = create_endpoints(&mut node, &names)?;
+    let monitor = super::monitor::create(&mut node, &names)?;
     let param_servers = param_services::create(&mut node, &names, service_qos(), reply_qos())?;
     let node = Arc::new(node);
     let warn = log.clone();
@@ -161,7 +162,23 @@ async fn run(
         node.fully_qualified_name(),
         endpoints.names
     ));
-    spawn_computation(endpoints, jobs, &bridge, &log);
+    let m = &monitor.names;
+    log.info(&format!(
+        "monitoring: forward speed from {} and {}, publishing {} and {}",
+        m.forward_speed, m.odom, m.hunting_state, m.diagnostics
+    ));
+    let current = spawn_computation(endpoints, jobs, &bridge, &log);
+    let status_name = node
+        .fully_qualified_name()
+        .trim_start_matches('/')
+        .to_string();
+    super::monitor::spawn(
+        monitor,
+        current,
+        Arc::clone(&bridge),
+        log.clone(),
+        status_name,
+    );
     let refused =
         wait_until_stopped(&ctx, &node.fully_qualified_name(), allow_duplicate, &log).await;
     match &refused {
@@ -264,6 +281,7 @@ fn create_endpoints(node: &mut Node, names: &Resolver) -> Result<Endpoints, Stri
         "~/branch_point",
         "~/time_series",
         "~/continued_branch",
+        "~/critical_speeds",
     ]
     .map(|t| names.topic(t).unwrap_or_default());
     Ok(Endpoints {
@@ -274,13 +292,14 @@ fn create_endpoints(node: &mut Node, names: &Resolver) -> Result<Endpoints, Stri
     })
 }
 
-/// Starts the computation worker, the pacing of `~/branch_point` and the `~/get_orbit` server.
+/// Starts the computation worker, the pacing of `~/branch_point` and the `~/get_orbit` server;
+/// returns the last finished computation they share (the monitor reads it too).
 fn spawn_computation(
     endpoints: Endpoints,
     jobs: tokio::sync::watch::Receiver<params::Job>,
     bridge: &Arc<Bridge>,
     log: &Log,
-) {
+) -> Shared {
     let current: Shared = Arc::new(RwLock::new(None));
     let (point_tx, point_rx) = mpsc::unbounded_channel();
     tokio::spawn(results::pace_points(
@@ -300,9 +319,10 @@ fn spawn_computation(
         Arc::clone(bridge),
         endpoints.results,
         point_tx,
-        current,
+        Arc::clone(&current),
         log.clone(),
     ));
+    current
 }
 
 /// Waits for SIGINT/SIGTERM (`None`), or for a namesake on the graph found within

@@ -209,6 +209,12 @@ impl Bridge {
         if next == st.job.config {
             return;
         }
+        if next.same_computation(&st.job.config) {
+            // only the node's monitor settings changed: they take effect at once (the monitor
+            // reads them from `current()`), with no new revision and no computation
+            st.job.config = next;
+            return;
+        }
         st.job = Job {
             revision: st.job.revision.wrapping_add(1),
             config: next,

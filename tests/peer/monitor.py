@@ -5,12 +5,15 @@ object on stdout and exits 0, or the reason on stderr and exits 1; every wait is
   critical NODE [--revision N]
                   the latched ~/critical_speeds (of revision >= N)
   ramp NODE --v0 V --from A --to B --steps K [--topic forward_speed|odom] [--best-effort]
-       [--period S] [--orbit-every J] [--negative]
+       [--period S] [--orbit-every J] [--negative] [--bad] [--decoy V]
                   publish a speed ramp A*V0 .. B*V0 in K samples, S seconds apart, on
                   NODE/forward_speed (std_msgs/Float64) or NODE/odom (nav_msgs/Odometry,
                   twist.twist.linear.x, header stamped with a marker); collect every
                   ~/hunting_state and /diagnostics message; call ~/get_orbit at every J-th speed
-                  (0: never); then stop publishing and keep listening --linger seconds
+                  (0: never); then stop publishing and keep listening --linger seconds.
+                  --bad: first publish NaN, inf, -inf and 1e6 m/s (to be ignored); --decoy V:
+                  with every ramp sample also publish V m/s on the other input (forward_speed
+                  for odom and the reverse; speed_source decides whether it counts)
   burst NODE --v0 V --count N --seconds S
                   publish N speed samples within S seconds (best effort, as fast as allowed),
                   then call ~/get_orbit once and report its round trip and the states received
@@ -48,6 +51,8 @@ def to_py(v):
         return {f: to_py(getattr(v, f)) for f in v.get_fields_and_field_types()}
     if isinstance(v, (list, tuple)) or type(v).__name__ in ('ndarray', 'array'):
         return [to_py(x) for x in v]
+    if isinstance(v, bytes):  # a `byte` field (DiagnosticStatus.level)
+        return int.from_bytes(v, 'little')
     if isinstance(v, float):
         return v if math.isfinite(v) else repr(v)
     if hasattr(v, 'item'):
@@ -75,12 +80,13 @@ def names(a):
             a.diag_topic or '/diagnostics')
 
 
-def speed_publisher(node, a, topic):
+def speed_publisher(node, a, topic, kind=None):
+    kind = kind or a.topic
     qos = QoSProfile(depth=10, durability=DurabilityPolicy.VOLATILE,
                      reliability=(ReliabilityPolicy.BEST_EFFORT if a.best_effort
                                   else ReliabilityPolicy.RELIABLE),
                      history=HistoryPolicy.KEEP_LAST)
-    if a.topic == 'odom':
+    if kind == 'odom':
         pub = node.create_publisher(Odometry, topic, qos)
 
         def send(v, marker):
@@ -148,10 +154,22 @@ def cmd_ramp(node, a):
     sign = -1.0 if a.negative else 1.0
     spin_until(node, lambda: (send(sign * v_first, 0), spin_for(node, 0.1), states)[2],
                a.timeout, f'a first hunting_state on {state_topic}')
+    decoy = None
+    if a.decoy is not None:
+        other = 'forward_speed' if a.topic == 'odom' else 'odom'
+        other_topic = f'{a.prefix or a.node}/{other}'
+        dpub, decoy = speed_publisher(node, a, other_topic, other)
+        wait_matched(node, dpub, other_topic, a.timeout)
+    if a.bad:
+        for v in (float('nan'), float('inf'), float('-inf'), 1e6):
+            send(v, 0)
+            spin_for(node, 0.02)
     published = []
     for i in range(a.steps):
         v = a.v0 * (getattr(a, 'from') + (a.to - getattr(a, 'from')) * i / (a.steps - 1))
         send(sign * v, i + 1)
+        if decoy:
+            decoy(a.decoy, i + 1)
         published.append({'speed': sign * v, 'marker': i + 1, 'at': time.monotonic() - t0})
         spin_for(node, a.period)
         if a.orbit_every and i % a.orbit_every == 0:
@@ -248,6 +266,8 @@ def main():
             s.add_argument('--orbit-every', type=int, default=0)
             s.add_argument('--negative', action='store_true')
             s.add_argument('--linger', type=float, default=0.5)
+            s.add_argument('--bad', action='store_true')
+            s.add_argument('--decoy', type=float)
         if name == 'burst':
             s.add_argument('--count', type=int, default=10000)
             s.add_argument('--seconds', type=float, default=1.0)

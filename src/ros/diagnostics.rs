@@ -1,0 +1,207 @@
+//! `/diagnostics` (`diagnostic_msgs/DiagnosticArray`): every `1/diagnostics_rate` seconds one
+//! `DiagnosticStatus` named after the node, for the latest valid forward speed:
+//! - **OK** below the nonlinear critical speed (the straight run is the only stable motion);
+//! - **WARN** in the bistable range (a disturbance can start hunting that does not die out);
+//! - **ERROR** at or above V0 (the wheelset hunts), and when the branch failed;
+//! - **STALE** when no valid speed arrived for `speed_timeout` seconds, or no branch is
+//!   computed yet.
+//!
+//! The message says it in words ("bistable: flange hunting possible after a disturbance, 0.20
+//! m/s below V0"); the numbers are key/value pairs with the unit in the key. Text is made here,
+//! at the ROS edge; the regime and the amplitudes come from [`crate::hunting`].
+
+use super::messages::Header;
+use super::monitor::{state_message, Monitor};
+use super::monitor_msgs::{DiagnosticArray, DiagnosticStatus, HuntingState, KeyValue};
+use ros2_client::Publisher;
+use std::sync::Arc;
+use std::time::Duration;
+
+/// Publishes the node's status until the node stops.
+pub async fn run(mon: Arc<Monitor>, publisher: Publisher<DiagnosticArray>, name: String) {
+    loop {
+        let settings = mon.settings();
+        let sample = mon.last_valid();
+        let critical = mon.critical();
+        let age = sample.as_ref().map(|s| s.at.elapsed().as_secs_f64());
+        let state = sample
+            .as_ref()
+            .map(|s| state_message(s, critical.as_deref(), mon.latest_revision()));
+        let reason = critical
+            .as_ref()
+            .and_then(|k| k.branch.as_ref().err().cloned());
+        let flange = critical.as_ref().is_some_and(|k| k.flange);
+        let inputs = format!("{} or {}", mon.names().forward_speed, mon.names().odom);
+        let mut st = status(
+            state.as_ref().zip(age),
+            settings.speed_timeout,
+            reason.as_deref(),
+            flange,
+            &inputs,
+        );
+        st.name = name.clone();
+        if let Some(s) = &sample {
+            st.values
+                .push(kv("speed source", s.input.word().to_string()));
+        }
+        let msg = DiagnosticArray {
+            header: Header::now(),
+            status: vec![st],
+        };
+        if let Err(e) = publisher.async_publish(msg).await {
+            mon.warn(&format!("publishing /diagnostics failed: {e:?}"));
+        }
+        let rate = mon.settings().diagnostics_rate;
+        tokio::time::sleep(Duration::from_secs_f64(1.0 / rate)).await;
+    }
+}
+
+fn kv(key: &str, value: String) -> KeyValue {
+    KeyValue {
+        key: key.into(),
+        value,
+    }
+}
+
+/// A number for a value: shortest round-trip decimal, `nan` when there is none.
+fn num(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        "nan".into()
+    }
+}
+
+/// The status (name left empty) for the latest state `state` (with its sample's age in s;
+/// `None`: no valid speed yet), the timeout `timeout` (s), the branch's failure `failed`, whether
+/// it is flanged, and the input names for the words.
+pub fn status(
+    state: Option<(&HuntingState, f64)>,
+    timeout: f64,
+    failed: Option<&str>,
+    flange: bool,
+    inputs: &str,
+) -> DiagnosticStatus {
+    let mut st = DiagnosticStatus::default();
+    let Some((s, age)) = state else {
+        st.level = DiagnosticStatus::STALE;
+        st.message = format!("stale: no forward speed received yet on {inputs}");
+        return st;
+    };
+    st.values = values(s, age);
+    if age > timeout {
+        st.level = DiagnosticStatus::STALE;
+        st.message = format!(
+            "stale: no forward speed for {age:.1} s on {inputs} (timeout {timeout} s); last {} m/s",
+            num(s.speed)
+        );
+        return st;
+    }
+    let (level, message) = words(s, failed, flange);
+    st.level = level;
+    st.message = message;
+    st
+}
+
+/// The level and the words for a fresh state.
+fn words(s: &HuntingState, failed: Option<&str>, flange: bool) -> (u8, String) {
+    let (v, v0, vn) = (s.speed, s.linear_critical_speed, s.nonlinear_critical_speed);
+    let hunting = if flange { "flange hunting" } else { "hunting" };
+    match s.regime {
+        HuntingState::STABLE if vn.is_finite() => (
+            DiagnosticStatus::OK,
+            format!(
+                "stable: {:.2} m/s below the nonlinear critical speed {vn:.3} m/s",
+                vn - v
+            ),
+        ),
+        HuntingState::STABLE => (
+            DiagnosticStatus::OK,
+            format!(
+                "stable: {:.2} m/s below V0 = {v0:.3} m/s (no stable hunting orbit on the branch)",
+                v0 - v
+            ),
+        ),
+        HuntingState::BISTABLE => {
+            let mut m = format!(
+                "bistable: {hunting} possible after a disturbance, {:.2} m/s below V0",
+                v0 - v
+            );
+            if s.threshold_lateral_amplitude.is_finite() {
+                m += &format!(
+                    " (a lateral disturbance over {:.1} mm starts it)",
+                    s.threshold_lateral_amplitude * 1e3
+                );
+            }
+            (DiagnosticStatus::WARN, m)
+        }
+        HuntingState::HUNTING if s.has_orbit => (
+            DiagnosticStatus::ERROR,
+            format!(
+                "hunting: {:.2} m/s above V0 = {v0:.3} m/s, lateral amplitude {:.1} mm at {:.3} Hz",
+                v - v0,
+                s.lateral_amplitude * 1e3,
+                s.frequency
+            ),
+        ),
+        HuntingState::HUNTING => (
+            DiagnosticStatus::ERROR,
+            format!(
+                "hunting: {:.2} m/s above V0 = {v0:.3} m/s (no stable orbit on the computed branch at this speed)",
+                v - v0
+            ),
+        ),
+        _ => match failed {
+            Some(why) => (
+                DiagnosticStatus::ERROR,
+                format!(
+                    "unknown: no valid branch for parameter revision {}: {why}",
+                    s.parameters_revision
+                ),
+            ),
+            None => (
+                DiagnosticStatus::STALE,
+                "unknown: no branch computed yet".to_string(),
+            ),
+        },
+    }
+}
+
+/// The numbers as key/value pairs, units in the keys.
+fn values(s: &HuntingState, age: f64) -> Vec<KeyValue> {
+    let regime = match s.regime {
+        HuntingState::STABLE => "stable",
+        HuntingState::BISTABLE => "bistable",
+        HuntingState::HUNTING => "hunting",
+        _ => "unknown",
+    };
+    vec![
+        kv("regime", regime.into()),
+        kv("speed (m/s)", num(s.speed)),
+        kv("measured speed (m/s)", num(s.measured_speed)),
+        kv("speed age (s)", num(age)),
+        kv(
+            "linear critical speed V0 (m/s)",
+            num(s.linear_critical_speed),
+        ),
+        kv(
+            "nonlinear critical speed (m/s)",
+            num(s.nonlinear_critical_speed),
+        ),
+        kv(
+            "margin to the nonlinear critical speed (m/s)",
+            num(s.margin),
+        ),
+        kv("margin to V0 (m/s)", num(s.linear_critical_speed - s.speed)),
+        kv("lateral amplitude (m)", num(s.lateral_amplitude)),
+        kv("yaw amplitude (rad)", num(s.yaw_amplitude)),
+        kv("period (s)", num(s.period)),
+        kv("frequency (Hz)", num(s.frequency)),
+        kv(
+            "disturbance threshold, lateral (m)",
+            num(s.threshold_lateral_amplitude),
+        ),
+        kv("parameter revision", s.parameters_revision.to_string()),
+        kv("latest parameter revision", s.latest_revision.to_string()),
+    ]
+}
