@@ -13,6 +13,7 @@
 //! critical speed, and V0), **subcritical** without a known fold (hunting may start below V0;
 //! no nonlinear critical speed is known), **degenerate** (`l1 = 0`, a Bautin point).
 
+pub mod fold_curve;
 pub mod hopf_curve;
 
 pub use hopf_curve::{BautinPoint, CurveEnd, HopfCurve, HopfCurvePoint};
