@@ -417,9 +417,9 @@ macro_rules! wheelset {
     };
 }
 
-/// A setting (of [`BranchSettings`], the field of the same name).
-macro_rules! setting {
-    ($f:ident, $u:literal, $kind:ident, $rule:expr, $why:literal, $slot:ident, $d:literal) => {
+/// A row of group `$g` whose value is the field `$s.$f` of [`Config`].
+macro_rules! grouped {
+    ($g:ident, $s:ident, $f:ident, $u:literal, $kind:ident, $rule:expr, $why:literal, $slot:ident, $d:literal) => {
         ParamSpec {
             name: stringify!($f),
             unit: $u,
@@ -427,25 +427,23 @@ macro_rules! setting {
             kind: ParamKind::$kind,
             rule: $rule,
             why: $why,
-            group: Group::Settings,
-            slot: $slot!(branch.$f),
+            group: Group::$g,
+            slot: $slot!($s.$f),
         }
+    };
+}
+
+/// A setting (of [`BranchSettings`], the field of the same name).
+macro_rules! setting {
+    ($f:ident, $u:literal, $kind:ident, $rule:expr, $why:literal, $slot:ident, $d:literal) => {
+        grouped!(Settings, branch, $f, $u, $kind, $rule, $why, $slot, $d)
     };
 }
 
 /// A monitor setting (of [`MonitorSettings`], the field of the same name).
 macro_rules! monitor {
     ($f:ident, $u:literal, $kind:ident, $rule:expr, $why:literal, $slot:ident, $d:literal) => {
-        ParamSpec {
-            name: stringify!($f),
-            unit: $u,
-            description: $d,
-            kind: ParamKind::$kind,
-            rule: $rule,
-            why: $why,
-            group: Group::Monitor,
-            slot: $slot!(monitor.$f),
-        }
+        grouped!(Monitor, monitor, $f, $u, $kind, $rule, $why, $slot, $d)
     };
 }
 

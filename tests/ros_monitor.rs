@@ -542,6 +542,9 @@ fn check_diagnostics(out: &Value, c: &Value, rate: f64, timeout: f64) {
                 }
             }
         }
+        if levels.last().is_none_or(|(_, l)| *l != level) {
+            eprintln!("/diagnostics level {level}: {msg}");
+        }
         levels.push((fl(&d["received"]), level));
     }
     let during: Vec<u64> = runs(

@@ -92,8 +92,8 @@ pub fn status(
     if age > timeout {
         st.level = DiagnosticStatus::STALE;
         st.message = format!(
-            "stale: no forward speed for {age:.1} s on {inputs} (timeout {timeout} s); last {} m/s",
-            num(s.speed)
+            "stale: no forward speed for {age:.1} s on {inputs} (timeout {timeout} s); last {:.3} m/s",
+            s.speed
         );
         return st;
     }

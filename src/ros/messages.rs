@@ -795,7 +795,10 @@ mod tests {
         for p in PARAMS {
             b = a;
             let v = b.get(p.name).unwrap();
-            b.set(p.name, v + 1.0).unwrap();
+            // a choice at its last code steps down instead
+            if b.set(p.name, v + 1.0).is_err() {
+                b.set(p.name, v - 1.0).unwrap();
+            }
             if p.group.computation() {
                 assert_ne!(parameters_hash(&a), parameters_hash(&b), "{}", p.name);
             } else {

@@ -15,7 +15,7 @@
 //!   second (samples in between: the latest wins), from the hunting table of the newest
 //!   computed flanged branch ([`crate::hunting::Table`]: regime, amplitudes with error bounds;
 //!   microseconds per sample).
-//! - **`/diagnostics`** ([`super::diagnostics`]).
+//! - **`/diagnostics`**: the publisher is made here, the status by the diagnostics module.
 //!
 //! Every name is made here, through the node's resolver, so `--ros-args -r` applies to it.
 
@@ -343,9 +343,15 @@ pub fn regime_code(r: Regime) -> u8 {
     }
 }
 
-/// Starts the monitor's tasks: the two inputs, `~/hunting_state` and `/diagnostics` (its status
-/// named `status_name`).
-pub fn spawn(ep: Endpoints, current: Shared, bridge: Arc<Bridge>, log: Log, status_name: String) {
+/// Starts the monitor's tasks: the two inputs and `~/hunting_state`. Returns the shared state
+/// and the `/diagnostics` publisher, for the diagnostics task (started by the node, so that this
+/// module does not depend on the one that reads it).
+pub fn spawn(
+    ep: Endpoints,
+    current: Shared,
+    bridge: Arc<Bridge>,
+    log: Log,
+) -> (Arc<Monitor>, Publisher<DiagnosticArray>) {
     let mon = Arc::new(Monitor {
         latest: Mutex::new(None),
         last_valid: Mutex::new(None),
@@ -378,7 +384,7 @@ pub fn spawn(ep: Endpoints, current: Shared, bridge: Arc<Bridge>, log: Log, stat
         }
     });
     tokio::spawn(publish_states(Arc::clone(&mon), ep.state));
-    tokio::spawn(super::diagnostics::run(mon, ep.diagnostics, status_name));
+    (mon, ep.diagnostics)
 }
 
 /// A reader that failed (a sample that does not deserialize): logged, and a pause so that a

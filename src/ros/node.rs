@@ -172,13 +172,9 @@ async fn run(
         .fully_qualified_name()
         .trim_start_matches('/')
         .to_string();
-    super::monitor::spawn(
-        monitor,
-        current,
-        Arc::clone(&bridge),
-        log.clone(),
-        status_name,
-    );
+    let (mon, diagnostics) =
+        super::monitor::spawn(monitor, current, Arc::clone(&bridge), log.clone());
+    tokio::spawn(super::diagnostics::run(mon, diagnostics, status_name));
     let refused =
         wait_until_stopped(&ctx, &node.fully_qualified_name(), allow_duplicate, &log).await;
     match &refused {

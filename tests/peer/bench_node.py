@@ -7,7 +7,12 @@ local) is already up when the node process starts; it measures the time from the
 to the first latched ~/branch and ~/continued_branch it receives. Then one rclpy client calls
 ~/get_orbit: a first call (counted apart: about 1 in 15 first calls waits for Fast DDS's 3 s
 heartbeat), then --calls calls back to back over four speeds (no samples). The node's VmRSS is
-read once everything is computed and after the calls; then SIGTERM, and the time to exit.
+read once everything is computed and after the calls. In the first start, --latency samples
+(distinct speeds, --latency-period apart: below the default hunting_state_rate of 50 Hz, so the
+rate limit never holds one back) are published on ~/forward_speed (std_msgs/Float64, reliable)
+once ~/critical_speeds is there, and the time from each publish to the ~/hunting_state carrying
+that speed at this process's subscriber is measured (p50/p90/p99/max). Then SIGTERM, and the
+time to exit.
 """
 import argparse
 import os
@@ -21,7 +26,8 @@ import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from hopf_wheelset_msgs.msg import Branch, ContinuedBranch
+from hopf_wheelset_msgs.msg import Branch, ContinuedBranch, CriticalSpeeds, HuntingState
+from std_msgs.msg import Float64
 from hopf_wheelset_msgs.srv import GetOrbit
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -61,6 +67,50 @@ def quantile(xs, p):
     return s[i]
 
 
+class Latency:
+    """Publishes distinct speeds on ~/forward_speed and times each one's ~/hunting_state."""
+
+    def __init__(self, node):
+        self.sent, self.got = {}, {}
+        state_qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                               durability=DurabilityPolicy.VOLATILE,
+                               history=HistoryPolicy.KEEP_LAST)
+        self.pub = node.create_publisher(Float64, '/hopf_wheelset/forward_speed', state_qos)
+        node.create_subscription(HuntingState, '/hopf_wheelset/hunting_state', self.cb, state_qos)
+
+    def cb(self, m):
+        t = time.perf_counter()
+        key = m.measured_speed
+        if key in self.sent and key not in self.got:
+            self.got[key] = t - self.sent[key]
+
+    def run(self, node, a, v0):
+        spin_until(node, lambda: self.pub.get_subscription_count() > 0, a.timeout,
+                   'the node subscribed to ~/forward_speed')
+        # the node's reader and our reader match asynchronously: warm up until a state comes
+        self.sent[v0] = time.perf_counter()
+        spin_until(node, lambda: (self.pub.publish(Float64(data=v0)), spin_for(node, 0.1),
+                                  v0 in self.got)[2], a.timeout, 'a first hunting_state')
+        spin_for(node, 0.5)
+        self.sent.clear()
+        self.got.clear()
+        for i in range(a.latency):
+            v = v0 * (0.8 + 0.7 * i / a.latency) + 1e-9 * i
+            self.sent[v] = time.perf_counter()
+            self.pub.publish(Float64(data=v))
+            t_next = time.perf_counter() + a.latency_period
+            while time.perf_counter() < t_next:
+                rclpy.spin_once(node, timeout_sec=max(0.0, t_next - time.perf_counter()))
+        spin_for(node, 0.5)
+        return sorted(self.got.values())
+
+
+def spin_for(node, seconds):
+    t = time.monotonic()
+    while time.monotonic() - t < seconds:
+        rclpy.spin_once(node, timeout_sec=0.01)
+
+
 def one_start(node, got, cli, a):
     got.clear()
     t0 = time.monotonic()
@@ -87,6 +137,9 @@ def one_start(node, got, cli, a):
                 raise RuntimeError(f'get_orbit at {SPEEDS[j % len(SPEEDS)]}: {resp.message}')
             trips.append(dt)
         row.update(trips=trips, lost=lost, rss_idle=rss_idle, rss_after=vm_rss_kb(proc.pid))
+        if a.latency and a.lat is None:
+            spin_until(node, lambda: 'critical_speeds' in got, a.timeout, '~/critical_speeds')
+            a.lat = a.latency_probe.run(node, a, got['v0'])
         t = time.monotonic()
         proc.send_signal(signal.SIGTERM)
         code = proc.wait(timeout=a.timeout)
@@ -107,9 +160,13 @@ def main():
     p.add_argument('--calls', type=int, default=200)
     p.add_argument('--domain', type=int, default=77)
     p.add_argument('--timeout', type=float, default=40.0)
+    p.add_argument('--latency', type=int, default=1000,
+                   help='speed samples for the speed -> ~/hunting_state latency (0: none)')
+    p.add_argument('--latency-period', type=float, default=0.025)
     a = p.parse_args()
     if a.quick:
-        a.starts, a.calls = 1, 50
+        a.starts, a.calls, a.latency = 1, 50, 100
+    a.lat = None
     os.environ['ROS_DOMAIN_ID'] = str(a.domain)  # this process and the node's
     rclpy.init()
     node = Node('bench_node')
@@ -122,6 +179,12 @@ def main():
     node.create_subscription(Branch, '/hopf_wheelset/branch', keep('branch'), LATCHED)
     node.create_subscription(ContinuedBranch, '/hopf_wheelset/continued_branch',
                              keep('continued_branch'), LATCHED)
+    def keep_critical(m):
+        got.setdefault('critical_speeds', time.monotonic())
+        got['v0'] = m.linear_critical_speed
+    node.create_subscription(CriticalSpeeds, '/hopf_wheelset/critical_speeds', keep_critical,
+                             LATCHED)
+    a.latency_probe = Latency(node)
     cli = node.create_client(GetOrbit, '/hopf_wheelset/get_orbit')
     rows = []
     try:
@@ -158,6 +221,13 @@ def main():
         f'max {ms(max(trips))}; calls without an answer after 5 s: '
         f'{sum(r["lost"] for r in rows)}; exit codes {[r["exit_code"] for r in rows]}',
     ]
+    if a.lat:
+        lat = a.lat
+        lines.append(
+            f'published speed (~/forward_speed) -> matching ~/hunting_state at this subscriber, '
+            f'{len(lat)} of {a.latency} samples {1e3 * a.latency_period:.0f} ms apart: '
+            f'p50 {ms(quantile(lat, 0.5))}, p90 {ms(quantile(lat, 0.9))}, '
+            f'p99 {ms(quantile(lat, 0.99))}, max {ms(max(lat))}')
     print('\n'.join(lines))
     if any(r['exit_code'] != 0 for r in rows):
         sys.exit(1)
