@@ -194,6 +194,18 @@ fn opaque<S: System>(sys: &S) -> &dyn System {
     std::hint::black_box(sys as &dyn System)
 }
 
+/// `v`, read one component at a time (a copy: no arithmetic). For the results of the system's
+/// functions, which the kernel gets through a trait object: they are stored one `f64` at a
+/// time, and the kernel's vectorised code would load them two at a time, right after the
+/// call. An x86 load that spans two stores still in the store buffer is not forwarded from it
+/// and waits for them (about a dozen cycles each, several per Newton iteration). A volatile
+/// read has exactly the width asked for.
+#[inline(always)]
+fn scalars<const R: usize, const C: usize>(v: &SMatrix<f64, R, C>) -> SMatrix<f64, R, C> {
+    // SAFETY: each `&v[(r, c)]` is a valid, aligned reference to an initialised f64.
+    SMatrix::from_fn(|r, c| unsafe { std::ptr::read_volatile(&v[(r, c)]) })
+}
+
 /// Chains a step's derivative `d` onto the accumulated one `acc` (both `[D | q]`).
 #[inline]
 fn chain(d: &Sensitivity, acc: &Sensitivity) -> Sensitivity {
@@ -266,11 +278,15 @@ fn identity_sensitivity() -> Sensitivity {
 /// `(I − h (A ⊗ I) diag(J_i)) dZ = h (A ⊗ I) [diag(J_i) (1 ⊗ I) dx + F_p(x + Z) dp]`.
 fn stage_sensitivity(sys: &dyn System, x: &State, z: &[State; 3], h: f64) -> Option<Sensitivity> {
     let xs = [x + z[0], x + z[1], x + z[2]];
-    let js = [sys.jac(&xs[0]), sys.jac(&xs[1]), sys.jac(&xs[2])];
+    let js = [
+        scalars(&sys.jac(&xs[0])),
+        scalars(&sys.jac(&xs[1])),
+        scalars(&sys.jac(&xs[2])),
+    ];
     let fp = [
-        sys.f_param(&xs[0]),
-        sys.f_param(&xs[1]),
-        sys.f_param(&xs[2]),
+        scalars(&sys.f_param(&xs[0])),
+        scalars(&sys.f_param(&xs[1])),
+        scalars(&sys.f_param(&xs[2])),
     ];
     let mut k = [[0.0f64; 12]; 12];
     let mut rhs = [[0.0f64; 5]; 12];
@@ -486,7 +502,7 @@ fn try_step(sys: &dyn System, x: &State, h: f64, stats: &mut Stats) -> Option<(S
     use radau5::{T, TI};
     let (g, al, be) = radau5::eigen();
     let (fac1, alphn, betan) = (g / h, al / h, be / h);
-    let j = sys.jac(x);
+    let j = scalars(&sys.jac(x));
     let mut m1 = [[0.0f64; 4]; 4];
     let mut m2 = [[Cx::new(0.0, 0.0); 4]; 4];
     for r in 0..4 {
@@ -500,7 +516,7 @@ fn try_step(sys: &dyn System, x: &State, h: f64, stats: &mut Stats) -> Option<(S
     let e1 = Lu4::new(m1)?;
     let e2 = Lu4::new(m2)?;
     stats.lu += 1;
-    let f0 = sys.f(x);
+    let f0 = scalars(&sys.f(x));
     stats.f_evals += 1;
     // initial guess Z_i = c_i h f(x), transformed: W = T⁻¹ Z
     let mut z = [f0 * (C[0] * h), f0 * (C[1] * h), f0 * (C[2] * h)];
@@ -515,7 +531,11 @@ fn try_step(sys: &dyn System, x: &State, h: f64, stats: &mut Stats) -> Option<(S
     let scale = x.norm() + z[2].norm() + f64::MIN_POSITIVE;
     let mut prev_norm = f64::INFINITY;
     for _ in 0..12 {
-        let fz = [sys.f(&(x + z[0])), sys.f(&(x + z[1])), sys.f(&(x + z[2]))];
+        let fz = [
+            scalars(&sys.f(&(x + z[0]))),
+            scalars(&sys.f(&(x + z[1]))),
+            scalars(&sys.f(&(x + z[2]))),
+        ];
         stats.f_evals += 3;
         // right-hand sides in transformed variables: T⁻¹F − Λ W / h
         let mut r1 = State::zeros();
