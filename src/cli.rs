@@ -5,6 +5,7 @@ use crate::branch::at_speed;
 use crate::config::{BranchMethod, Config, PARAMS};
 use crate::hopf::{self, HopfPoint};
 use crate::params_file::{self, ParamValue};
+use crate::periodic::orbit::OrbitSummary;
 use crate::weber::{self, Branch, BranchPoint};
 use crate::{continuation, figures, plot, simulate};
 use clap::{Args, Parser, Subcommand};
@@ -644,7 +645,7 @@ fn run_continuation(cfg: &Config, h: &HopfPoint, c: &Common) -> Result<(), Strin
     if c.json {
         println!("{}", pretty_json(&br)?);
     } else if c.csv {
-        print_continuation_csv(&br);
+        print!("{}", continuation_csv(&br));
     } else {
         print_continuation_table(h, &br);
     }
@@ -652,29 +653,14 @@ fn run_continuation(cfg: &Config, h: &HopfPoint, c: &Common) -> Result<(), Strin
 }
 
 /// CSV of the continued branch's points with the JSON keys as the header.
-fn print_continuation_csv(br: &continuation::ContinuationBranch) {
-    println!("epsilon,mu,gamma,gamma_ratio,speed,period,lateral_amplitude,lateral_velocity_amplitude,yaw_amplitude,yaw_rate_amplitude,iterations,converged,residual,floquet_multiplier_re,floquet_multiplier_im,stable");
-    for p in &br.points {
-        println!(
-            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{:e},{:e},{:e},{}",
-            p.epsilon,
-            p.mu,
-            p.gamma,
-            p.gamma_ratio,
-            p.speed,
-            p.period,
-            p.lateral_amplitude,
-            p.lateral_velocity_amplitude,
-            p.yaw_amplitude,
-            p.yaw_rate_amplitude,
-            p.iterations,
-            p.converged,
-            p.residual,
-            p.floquet_multiplier.re,
-            p.floquet_multiplier.im,
-            p.stable
-        );
-    }
+fn continuation_csv(br: &continuation::ContinuationBranch) -> String {
+    let points = br.points.iter().map(|p| CsvPoint {
+        orbit: &p.orbit,
+        mu: p.mu,
+        converged: p.converged,
+        contraction_rate: None,
+    });
+    branch_points_csv(points, false)
 }
 
 /// A summary line, one row per point, then the special points.
@@ -799,34 +785,80 @@ fn hopf_csv(h: &HopfPoint) -> String {
     )
 }
 
-const CSV_HEADER: &str = "epsilon,mu,gamma,gamma_ratio,speed,period,lateral_amplitude,lateral_velocity_amplitude,yaw_amplitude,yaw_rate_amplitude,iterations,converged,residual,contraction_rate,floquet_multiplier_re,floquet_multiplier_im,stable\n";
+/// A point of either branch as the branch CSVs write it.
+struct CsvPoint<'a> {
+    orbit: &'a OrbitSummary,
+    /// `μ = Γ − Γ0` (s⁻¹).
+    mu: f64,
+    converged: bool,
+    /// Weber's contraction rate; `None` on the continued branch, whose CSV has no such column.
+    contraction_rate: Option<f64>,
+}
+
+/// The one column that only Weber's branch CSV has (after `residual`).
+const CONTRACTION_RATE: &str = "contraction_rate";
+
+/// The columns of the branch CSVs (`branch --csv`, with or without `--method continuation`), in
+/// order, named as the JSON keys, each with how its cell is written (numbers in `{:e}`).
+const BRANCH_CSV_COLUMNS: [(&str, fn(&CsvPoint) -> String); 17] = [
+    ("epsilon", |p| format!("{:e}", p.orbit.epsilon)),
+    ("mu", |p| format!("{:e}", p.mu)),
+    ("gamma", |p| format!("{:e}", p.orbit.gamma)),
+    ("gamma_ratio", |p| format!("{:e}", p.orbit.gamma_ratio)),
+    ("speed", |p| format!("{:e}", p.orbit.speed)),
+    ("period", |p| format!("{:e}", p.orbit.period)),
+    ("lateral_amplitude", |p| {
+        format!("{:e}", p.orbit.lateral_amplitude)
+    }),
+    ("lateral_velocity_amplitude", |p| {
+        format!("{:e}", p.orbit.lateral_velocity_amplitude)
+    }),
+    ("yaw_amplitude", |p| format!("{:e}", p.orbit.yaw_amplitude)),
+    ("yaw_rate_amplitude", |p| {
+        format!("{:e}", p.orbit.yaw_rate_amplitude)
+    }),
+    ("iterations", |p| p.orbit.iterations.to_string()),
+    ("converged", |p| p.converged.to_string()),
+    ("residual", |p| format!("{:e}", p.orbit.residual)),
+    (CONTRACTION_RATE, |p| {
+        format!("{:e}", p.contraction_rate.unwrap_or(f64::NAN))
+    }),
+    ("floquet_multiplier_re", |p| {
+        format!("{:e}", p.orbit.floquet_multiplier.re)
+    }),
+    ("floquet_multiplier_im", |p| {
+        format!("{:e}", p.orbit.floquet_multiplier.im)
+    }),
+    ("stable", |p| p.orbit.stable.to_string()),
+];
+
+/// A branch CSV: the header line, then one line per point; `contraction_rate` only if
+/// `with_contraction_rate` (Weber's branch).
+fn branch_points_csv<'a>(
+    points: impl Iterator<Item = CsvPoint<'a>>,
+    with_contraction_rate: bool,
+) -> String {
+    let columns: Vec<_> = BRANCH_CSV_COLUMNS
+        .iter()
+        .filter(|(name, _)| with_contraction_rate || *name != CONTRACTION_RATE)
+        .collect();
+    let line = |cells: Vec<String>| cells.join(",") + "\n";
+    let mut s = line(columns.iter().map(|(name, _)| name.to_string()).collect());
+    for p in points {
+        s += &line(columns.iter().map(|(_, cell)| cell(&p)).collect());
+    }
+    s
+}
 
 /// CSV of branch points with the JSON keys as the header.
 pub fn branch_csv(points: &[BranchPoint]) -> String {
-    let mut s = CSV_HEADER.to_string();
-    for p in points {
-        s += &format!(
-            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{:e},{:e},{:e},{:e},{}\n",
-            p.epsilon,
-            p.mu,
-            p.gamma,
-            p.gamma_ratio,
-            p.speed,
-            p.period,
-            p.lateral_amplitude,
-            p.lateral_velocity_amplitude,
-            p.yaw_amplitude,
-            p.yaw_rate_amplitude,
-            p.iterations,
-            p.converged,
-            p.residual,
-            p.contraction_rate,
-            p.floquet_multiplier.re,
-            p.floquet_multiplier.im,
-            p.stable
-        );
-    }
-    s
+    let points = points.iter().map(|p| CsvPoint {
+        orbit: &p.orbit,
+        mu: p.mu,
+        converged: p.converged,
+        contraction_rate: Some(p.contraction_rate),
+    });
+    branch_points_csv(points, true)
 }
 
 fn branch_table(b: &Branch) -> String {
@@ -872,4 +904,78 @@ fn branch_table(b: &Branch) -> String {
         s += &format!("{stop}\n");
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::Value;
+
+    /// Checks a branch CSV against the points' JSON: the header is `want_header`, every column is
+    /// a JSON key of the point (`floquet_multiplier_re`/`_im` the multiplier's parts, 0 for the
+    /// imaginary part of a real one), and every
+    /// cell is that value exactly (`{:e}` prints the shortest digits that read back to the same
+    /// f64).
+    fn check_csv(csv: &str, points: &[Value], want_header: &str) {
+        let mut lines = csv.lines();
+        assert_eq!(lines.next(), Some(want_header));
+        let names: Vec<&str> = want_header.split(',').collect();
+        let mut rows = 0;
+        for (line, point) in lines.zip(points) {
+            rows += 1;
+            for (name, cell) in names.iter().zip(line.split(',')) {
+                // the multiplier is a number in JSON when it is real, else {"re", "im"}
+                let value = match name.strip_prefix("floquet_multiplier_") {
+                    Some(part) => match &point["floquet_multiplier"] {
+                        real @ Value::Number(_) if part == "re" => real.clone(),
+                        Value::Number(_) => Value::from(0.0),
+                        complex => complex[part].clone(),
+                    },
+                    None => point[*name].clone(),
+                };
+                match &value {
+                    Value::Number(n) => {
+                        let want = n.as_f64().unwrap();
+                        assert_eq!(cell.parse::<f64>().unwrap(), want, "{name}: {cell}");
+                    }
+                    Value::Bool(b) => assert_eq!(cell, b.to_string(), "{name}"),
+                    other => panic!("{name}: not a number or a boolean in the JSON: {other}"),
+                }
+            }
+        }
+        assert_eq!(
+            (rows, csv.lines().count()),
+            (points.len(), points.len() + 1)
+        );
+    }
+
+    const COMMON: [&str; 2] = [
+        "epsilon,mu,gamma,gamma_ratio,speed,period,lateral_amplitude,lateral_velocity_amplitude,yaw_amplitude,yaw_rate_amplitude,iterations,converged,residual",
+        "floquet_multiplier_re,floquet_multiplier_im,stable",
+    ];
+
+    /// Both branch CSVs write the one column list, Weber's with `contraction_rate` after
+    /// `residual`, each cell the point's JSON value.
+    #[test]
+    fn branch_csvs_share_their_columns_with_the_json() {
+        let cfg = Config::default();
+        let h = hopf::analyse(&cfg.wheelset).unwrap();
+        let weber = weber::sweep(&cfg.wheelset, &h, &cfg.branch, ()).unwrap();
+        let json: Value = serde_json::from_str(&branch_json(&weber)).unwrap();
+        let header = format!("{},contraction_rate,{}", COMMON[0], COMMON[1]);
+        check_csv(
+            &branch_csv(&weber.points),
+            json["points"].as_array().unwrap(),
+            &header,
+        );
+        let cont = continuation::continued_branch(&cfg, &h, ()).unwrap();
+        let json: Value = serde_json::to_value(&cont).unwrap();
+        check_csv(
+            &continuation_csv(&cont),
+            json["points"].as_array().unwrap(),
+            &COMMON.join(","),
+        );
+        // an empty branch still has its header
+        assert_eq!(branch_csv(&[]), header + "\n");
+    }
 }
