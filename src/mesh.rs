@@ -19,7 +19,7 @@
 //! current orbit lies within one continuation step's motion of a mesh node.
 
 use crate::model::flange::Flange;
-use crate::model::{Mat4, State};
+use crate::model::State;
 use crate::ode::{self, OdeError, Sensitivity, Stats, System};
 
 /// How a graded mesh is built.
@@ -193,16 +193,6 @@ impl Mesh {
     }
 }
 
-/// Chains a step's derivative `d` onto the accumulated one `acc` (both `[D | q]`).
-fn chain(d: &Sensitivity, acc: &Sensitivity) -> Sensitivity {
-    let dx = d.fixed_view::<4, 4>(0, 0);
-    let mut out = Sensitivity::zeros();
-    out.fixed_view_mut::<4, 4>(0, 0)
-        .copy_from(&(dx * acc.fixed_view::<4, 4>(0, 0)));
-    out.set_column(4, &(dx * acc.column(4) + d.column(4)));
-    out
-}
-
 /// Integrates one period `period` (s) from `x0` on `mesh`, returning the end state and
 /// `[∂x/∂x0 | ∂x/∂p]` of the discrete flow, calling `observe(x, y, h)` after each step from `x`
 /// to `y` of size `h` (s). A uniform mesh takes [`ode::integrate_sensitivity_observed`] itself.
@@ -221,14 +211,12 @@ pub fn integrate_sensitivity_observed<S: System>(
         Mesh::Graded(v) => v,
     };
     let mut x = *x0;
-    let mut acc = Sensitivity::zeros();
-    acc.fixed_view_mut::<4, 4>(0, 0)
-        .copy_from(&Mat4::identity());
+    let mut acc = ode::identity_sensitivity();
     let mut t = 0.0;
     for f in fractions {
         let h = period * f;
         let (y, d) = ode::step_variational(sys, &x, h, stats).map_err(|e| e.at(t))?;
-        acc = chain(&d, &acc);
+        acc = ode::chain(&d, &acc);
         observe(&x, &y, h);
         x = y;
         t += h;

@@ -208,7 +208,7 @@ fn scalars<const R: usize, const C: usize>(v: &SMatrix<f64, R, C>) -> SMatrix<f6
 
 /// Chains a step's derivative `d` onto the accumulated one `acc` (both `[D | q]`).
 #[inline]
-fn chain(d: &Sensitivity, acc: &Sensitivity) -> Sensitivity {
+pub(crate) fn chain(d: &Sensitivity, acc: &Sensitivity) -> Sensitivity {
     let dx = d.fixed_view::<4, 4>(0, 0);
     let mut out = Sensitivity::zeros();
     out.fixed_view_mut::<4, 4>(0, 0)
@@ -267,7 +267,8 @@ fn step_impl(
     }
 }
 
-fn identity_sensitivity() -> Sensitivity {
+/// `[I | 0]`: the derivative of the identity map.
+pub(crate) fn identity_sensitivity() -> Sensitivity {
     let mut d = Sensitivity::zeros();
     d.fixed_view_mut::<4, 4>(0, 0).copy_from(&Mat4::identity());
     d
