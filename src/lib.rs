@@ -20,6 +20,9 @@
 //! - [`model::flange`]: the flange contact force φ(z) of issue 11 (a force law of the model);
 //! - [`mesh`]: step meshes that resolve the flange contact, fixed per Newton solve;
 //! - [`flange_branch`]: the flanged branch, located folds and multiplier crossings, critical speeds;
+//! - [`hunting`]: the hunting state (regime, amplitudes with error bounds) at a live forward speed,
+//!   read off a computed branch;
+//! - [`chart`]: stability charts: the Hopf curve in one parameter, Bautin points, critical speeds;
 //! - [`simulate`]: direct simulation (time series);
 //! - [`parallel`]: independent cases on the free cores.
 
@@ -28,6 +31,9 @@
 #![warn(missing_docs)]
 
 pub mod branch;
+pub mod chart;
+#[cfg(feature = "plot")]
+pub mod chart_plot;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod config;
@@ -37,6 +43,7 @@ pub mod flange_branch;
 #[cfg(feature = "plot")]
 pub mod flange_plot;
 pub mod hopf;
+pub mod hunting;
 pub mod mesh;
 pub mod model;
 pub mod ode;

@@ -5,6 +5,7 @@
 //! - [`duplicate`]: refusing to start beside a node of the same name;
 //! - [`log`]: the node's logger (`/rosout` and stderr);
 //! - [`messages`]: serde mirrors of `msg/` (`hopf_wheelset_msgs`);
+//! - [`names`]: every topic, service and action name, expanded and remapped as rcl does;
 //! - [`params`]: the parameter bridge (ROS parameters ↔ [`crate::config::Config`]);
 //! - [`param_services`]: the six `rcl_interfaces` parameter services, served by the node;
 //! - [`node`]: publishers, the service, and the computation worker;
@@ -13,12 +14,19 @@
 //! - [`node`]: publishers and the services;
 //! - [`results`]: the computation worker, publishing each result as it comes, with its status;
 //! - [`revisions`]: answers from an older parameter revision say so;
-//! - [`type_hash`]: RIHS01 type hashes of the interfaces, as rosidl computes them.
+//! - [`type_hash`]: RIHS01 type hashes of the interfaces, as rosidl computes them;
+//! - [`critical`]: the critical speeds step of the worker (`~/critical_speeds`, the flanged
+//!   branch `~/get_orbit` answers from with a flange);
+//! - [`monitor_msgs`]: the critical-speed and monitoring messages, and the standard ones the
+//!   monitor reads and writes.
 
 pub mod args;
+pub mod critical;
 pub mod duplicate;
 pub mod log;
 pub mod messages;
+pub mod monitor_msgs;
+pub mod names;
 pub mod node;
 pub mod param_services;
 pub mod params;

@@ -22,6 +22,7 @@
 use super::args::{self, RosArgs};
 use super::duplicate;
 use super::messages::{self, BranchPoint, GetOrbitRequest, GetOrbitResponse, PACKAGE};
+use super::names::Resolver;
 use super::param_services;
 use super::params::{self, Bridge};
 use super::results;
@@ -30,8 +31,8 @@ use crate::config::Config;
 use crate::hopf;
 use ros2_client::qos::{Durability, History};
 use ros2_client::{
-    Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher,
-    QosProfile, Server, ServiceMapping, ServiceTypeName,
+    Context, ContextOptions, MessageTypeName, Node, NodeName, NodeOptions, Publisher, QosProfile,
+    Server, ServiceMapping, ServiceTypeName,
 };
 use std::sync::{Arc, RwLock};
 use std::time::Duration;
@@ -142,10 +143,10 @@ async fn run(
             "`{i}`: accepted but not supported by this node; ignored"
         ));
     }
-    let private = private_namespace(&ros);
-    let endpoints = create_endpoints(&mut node, &private)?;
-    let fq_name = node.fully_qualified_name();
-    let param_servers = param_services::create(&mut node, &fq_name, service_qos(), reply_qos())?;
+    // every topic, service and action name of the node is made by this resolver (remapping)
+    let names = ros.resolver();
+    let endpoints = create_endpoints(&mut node, &names)?;
+    let param_servers = param_services::create(&mut node, &names, service_qos(), reply_qos())?;
     let node = Arc::new(node);
     let warn = log.clone();
     param_services::spawn(
@@ -156,8 +157,9 @@ async fn run(
         &Drain(log.clone()),
     );
     log.info(&format!(
-        "node {} on ROS_DOMAIN_ID {domain}: publishing {private}/{{hopf_point,branch,branch_point,time_series,continued_branch}}, serving {private}/get_orbit",
-        node.fully_qualified_name()
+        "node {} on ROS_DOMAIN_ID {domain}: {}",
+        node.fully_qualified_name(),
+        endpoints.names
     ));
     spawn_computation(endpoints, jobs, &bridge, &log);
     let refused =
@@ -215,13 +217,13 @@ struct Endpoints {
     results: results::Publishers,
     points: Publisher<BranchPoint>,
     get_orbit: Server<GetOrbitRequest, GetOrbitResponse>,
+    /// "publishing …, serving …" with the resolved names, for the start-up log line.
+    names: String,
 }
 
-/// Creates the publishers and the `~/get_orbit` server under the private namespace `private`.
-fn create_endpoints(node: &mut Node, private: &str) -> Result<Endpoints, String> {
-    let topic_name = |base: &str| {
-        Name::new(private, base).map_err(|e| format!("topic name {private}/{base}: {e:?}"))
-    };
+/// Creates the publishers and the `~/get_orbit` server, named through `names`.
+fn create_endpoints(node: &mut Node, names: &Resolver) -> Result<Endpoints, String> {
+    let topic_name = |base: &str| names.topic_name(base).map_err(|e| e.to_string());
     macro_rules! publisher {
         ($base:literal, $ty:literal, $qos:expr) => {{
             let qos = $qos;
@@ -237,25 +239,38 @@ fn create_endpoints(node: &mut Node, private: &str) -> Result<Endpoints, String>
         }};
     }
     let results = results::Publishers {
-        hopf: publisher!("hopf_point", "HopfPoint", latched_qos()),
-        branch: publisher!("branch", "Branch", latched_qos()),
-        time_series: publisher!("time_series", "TimeSeries", latched_qos()),
-        continued: publisher!("continued_branch", "ContinuedBranch", latched_qos()),
+        hopf: publisher!("~/hopf_point", "HopfPoint", latched_qos()),
+        branch: publisher!("~/branch", "Branch", latched_qos()),
+        time_series: publisher!("~/time_series", "TimeSeries", latched_qos()),
+        continued: publisher!("~/continued_branch", "ContinuedBranch", latched_qos()),
+        critical: publisher!("~/critical_speeds", "CriticalSpeeds", latched_qos()),
     };
-    let points: Publisher<BranchPoint> = publisher!("branch_point", "BranchPoint", stream_qos());
+    let points: Publisher<BranchPoint> = publisher!("~/branch_point", "BranchPoint", stream_qos());
+    let service_name = names
+        .service_name("~/get_orbit")
+        .map_err(|e| e.to_string())?;
     let get_orbit = node
         .create_server(
             ServiceMapping::Enhanced,
-            &topic_name("get_orbit")?,
+            &service_name,
             &ServiceTypeName::new(PACKAGE, "GetOrbit"),
             service_qos(),
             reply_qos(),
         )
         .map_err(|e| format!("service get_orbit: {e:?}"))?;
+    let topics = [
+        "~/hopf_point",
+        "~/branch",
+        "~/branch_point",
+        "~/time_series",
+        "~/continued_branch",
+    ]
+    .map(|t| names.topic(t).unwrap_or_default());
     Ok(Endpoints {
         results,
         points,
         get_orbit,
+        names: format!("publishing {}, serving {service_name}", topics.join(", ")),
     })
 }
 
@@ -348,6 +363,18 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
     let Some(c) = c else {
         return GetOrbitResponse::failure(0, "no branch has been computed yet");
     };
+    if super::critical::flanged(&c.job.config) {
+        let k = c.critical.as_deref();
+        return super::critical::answer(k, &c.job.config, c.job.revision, req, samples_that_fit);
+    }
+    let mut resp = answer_continued(c, req);
+    // a refusal too says which branch refused
+    resp.source = GetOrbitResponse::CONTINUED.into();
+    resp
+}
+
+/// [`answer`] from the continued branch (no flange).
+fn answer_continued(c: &Current, req: &GetOrbitRequest) -> GetOrbitResponse {
     let rev = c.job.revision;
     let branch = match &c.continued {
         Ok(b) => b,
@@ -409,8 +436,12 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
                     .join("; ")
             ),
             parameters_revision: rev,
-            orbits: orbits.iter().map(messages::Orbit::from).collect(),
+            orbits: orbits
+                .iter()
+                .map(|o| messages::Orbit::from(o).with_si(&cfg.wheelset))
+                .collect(),
             latest_revision: rev,
+            source: GetOrbitResponse::CONTINUED.into(),
         },
     }
 }
@@ -419,7 +450,7 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
 /// [`super::replies::MAX_SERVICE_REPLY_BYTES`] (a sample is 40 bytes of CDR, an orbit's other
 /// fields about 250, the message and the rest of the response under 2 kB), and within
 /// [`crate::config::limits::MAX_SAMPLES`].
-fn samples_that_fit(orbits: usize) -> usize {
+pub fn samples_that_fit(orbits: usize) -> usize {
     use super::replies::MAX_SERVICE_REPLY_BYTES;
     let k = orbits.max(1);
     let n = (MAX_SERVICE_REPLY_BYTES.saturating_sub(2048 + 256 * k) / (40 * k))
@@ -569,6 +600,7 @@ mod tests {
                 config: cfg,
             },
             continued: Ok(b),
+            critical: None,
         };
         let req = GetOrbitRequest {
             speed: 5.0,
@@ -602,7 +634,7 @@ mod tests {
         );
         assert_eq!(once.orbits.len(), direct.len());
         for (a, b) in once.orbits.iter().zip(&direct) {
-            assert_eq!(*a, messages::Orbit::from(b));
+            assert_eq!(*a, messages::Orbit::from(b).with_si(&cfg.wheelset));
         }
         // a request within the cap is served as asked
         let r = answer(
