@@ -2,7 +2,8 @@
 //! the Hopf point, one initial-value problem over a period, Weber's sweep per paper case, the
 //! orbit at a speed, and the simulation cost per simulated second.
 //!
-//! `cargo bench --bench core` runs the full set; `-- --quick` (used by CI) fewer repetitions.
+//! `cargo bench --bench core` runs the full set; `-- --quick` (used by CI) fewer repetitions;
+//! `-- --only CASE [--reps N]` one case (see [`only`]).
 
 use hopf_wheelset::branch::at_speed::orbits_at_speed;
 use hopf_wheelset::config::Config;
@@ -37,8 +38,66 @@ fn fmt(d: Duration) -> String {
     }
 }
 
+/// `-- --only CASE [--reps N]`: one case, `N` times (default 21), its min and median printed:
+/// for comparing two builds case by case, process against process. Cases: `hopf`, `ivp`,
+/// `monodromy` (the IVP with the monodromy matrix), `orbit8` (from a cached continued branch),
+/// `orbit8-cold`, `simulation` (100 s), `weber` (the paper case's sweep).
+fn only(case: &str, reps: usize) {
+    let p = WheelsetParams::paper();
+    let cfg = Config::default();
+    let h = analyse(&p).unwrap();
+    let n = cfg.branch.steps_per_period;
+    let s0 = h.p * 0.3;
+    let sys = Wheelset {
+        params: &p,
+        gamma: h.gamma0,
+    };
+    let (a, b) = match case {
+        "hopf" => time(reps, || analyse(&p).unwrap()),
+        "ivp" => time(reps, || {
+            ode::integrate(&sys, &s0, h.period0, n, &mut Stats::default()).unwrap()
+        }),
+        "monodromy" => time(reps, || {
+            ode::integrate_variational(&sys, &s0, h.period0, n, &mut Stats::default()).unwrap()
+        }),
+        "orbit8" => {
+            let cb = hopf_wheelset::continuation::continued_branch(&cfg, &h, ()).unwrap();
+            time(reps, || orbits_at_speed(&cb, 8.0, 0).unwrap())
+        }
+        "orbit8-cold" => time(reps, || {
+            let hh = analyse(&p).unwrap();
+            let bb = hopf_wheelset::continuation::continued_branch(&cfg, &hh, ()).unwrap();
+            orbits_at_speed(&bb, 8.0, 0).unwrap()
+        }),
+        "simulation" => {
+            let mut sim = cfg;
+            sim.branch.simulation_duration = 100.0;
+            sim.branch.simulation_samples = 1000;
+            time(reps, || simulate::simulate(&sim, ()).unwrap())
+        }
+        "weber" => time(reps, || weber::sweep(&p, &h, &cfg.branch, ()).unwrap()),
+        _ => panic!(
+            "unknown case {case} (hopf, ivp, monodromy, orbit8, orbit8-cold, simulation, weber)"
+        ),
+    };
+    println!(
+        "{case}: {reps} repetitions, min {} median {}",
+        fmt(a),
+        fmt(b)
+    );
+}
+
 fn main() {
-    let quick = std::env::args().any(|a| a == "--quick");
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "--only") {
+        let reps = args
+            .iter()
+            .position(|a| a == "--reps")
+            .map_or(21, |j| args[j + 1].parse().unwrap());
+        only(&args[i + 1], reps);
+        return;
+    }
+    let quick = args.iter().any(|a| a == "--quick");
     let reps = if quick { 3 } else { 21 };
     println!("hopf-wheelset core benchmark ({reps} repetitions; min / median)");
     println!("{:<46} {:>12} {:>12}", "what", "min", "median");
