@@ -37,7 +37,7 @@ use crate::model::FromParams;
 use crate::model::{Mat4, State, WheelsetParams};
 use crate::ode::Wheelset;
 use crate::ode::{OdeError, Stats};
-use crate::orbit::{floquet_multipliers, Extrema};
+use crate::orbit::{floquet_multipliers, Extrema, OrbitSummary, Solved};
 use crate::periodic::{self, CorrectorError, OrbitProblem, Parameter};
 use nalgebra::{DVector, SMatrix, SVector};
 use num_complex::Complex64 as C64;
@@ -85,45 +85,21 @@ impl fmt::Display for FlangeBranchError {
 
 impl std::error::Error for FlangeBranchError {}
 
-/// One periodic orbit of the flanged branch.
+/// One periodic orbit of the flanged branch: the one orbit record ([`OrbitSummary`], built by
+/// [`OrbitSummary::new`]; its fields read through `Deref`, e.g. `point.speed`) and what the
+/// flange and the continuation add to it.
 #[derive(Debug, Clone, Serialize)]
 pub struct FlangePoint {
-    /// Forward speed V (m/s).
-    pub speed: f64,
-    /// Reciprocal speed Γ (s⁻¹).
-    pub gamma: f64,
-    /// `Γ/Γ0 = V0/V`.
-    pub gamma_ratio: f64,
-    /// Period T (s).
-    pub period: f64,
-    /// `max|z|` (nondimensional, `y/b`).
-    pub lateral_amplitude: f64,
+    /// The orbit's record: ε = pᵀs, Γ, Γ/Γ0, V, T, amplitudes, multipliers, stability, `s`,
+    /// the corrector's iterations and the closure.
+    #[serde(flatten)]
+    pub orbit: OrbitSummary,
     /// `max|y| = b·max|z|` (m).
     pub lateral_amplitude_m: f64,
     /// Flange penetration `max(max|y| − clearance, 0)` (m).
     pub flange_penetration_m: f64,
-    /// `max|ż|` (s⁻¹).
-    pub lateral_velocity_amplitude: f64,
-    /// `max|θ|` (rad).
-    pub yaw_amplitude: f64,
-    /// `max|θ̇|` (rad/s).
-    pub yaw_rate_amplitude: f64,
-    /// The non-trivial multiplier of largest modulus.
-    #[serde(serialize_with = "crate::hopf::serialize_multiplier")]
-    pub floquet_multiplier: C64,
-    /// All four Floquet multipliers, the trivial one first.
-    #[serde(serialize_with = "crate::hopf::serialize_complex4")]
-    pub multipliers: [C64; 4],
-    /// All non-trivial multipliers inside the unit circle.
-    pub stable: bool,
-    /// Initial state `s` (`z(0) = 0`).
-    pub initial_state: [f64; 4],
     /// Γ component of the unit tangent (scaled unknowns): its sign change marks a fold.
     pub tangent_gamma: f64,
-    /// Newton iterations of the corrector.
-    pub iterations: usize,
-    /// Closure `‖x(T; s) − s‖/‖s‖`.
-    pub residual: f64,
     /// Integrator steps over the period (the mesh).
     pub steps: usize,
     /// Scaled unknowns.
@@ -138,6 +114,13 @@ pub struct FlangePoint {
     /// `(τ, z)` at the mesh nodes (the reference of the next mesh).
     #[serde(skip)]
     pub nodes: Vec<(f64, f64)>,
+}
+
+impl std::ops::Deref for FlangePoint {
+    type Target = OrbitSummary;
+    fn deref(&self) -> &OrbitSummary {
+        &self.orbit
+    }
 }
 
 impl FlangePoint {
@@ -433,24 +416,23 @@ impl<'a> Problem<'a> {
         } else {
             (amps.lateral_amplitude - self.flange.d).max(0.0) * b
         };
-        Ok(FlangePoint {
-            speed: self.params.speed_from_gamma(gamma),
-            gamma,
-            gamma_ratio: v[5],
-            period,
-            lateral_amplitude: amps.lateral_amplitude,
-            lateral_amplitude_m: amps.lateral_amplitude * b,
-            flange_penetration_m: pen,
-            lateral_velocity_amplitude: amps.lateral_velocity_amplitude,
-            yaw_amplitude: amps.yaw_amplitude,
-            yaw_rate_amplitude: amps.yaw_rate_amplitude,
-            floquet_multiplier: multipliers[1],
-            multipliers,
-            stable: multipliers[1..].iter().all(|m| m.norm() < 1.0),
-            initial_state: [s[0], s[1], s[2], s[3]],
-            tangent_gamma: t[5],
+        let speed = self.params.speed_from_gamma(gamma);
+        let solved = Solved {
             iterations,
             residual,
+        };
+        Ok(FlangePoint {
+            orbit: OrbitSummary::new(
+                self.hopf,
+                (gamma, speed, period),
+                &s,
+                amps,
+                multipliers,
+                solved,
+            ),
+            lateral_amplitude_m: amps.lateral_amplitude * b,
+            flange_penetration_m: pen,
+            tangent_gamma: t[5],
             steps: mesh.steps(),
             u: *v,
             tangent: t,
