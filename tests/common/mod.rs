@@ -14,6 +14,8 @@ use std::time::{Duration, Instant};
 pub const BIN: &str = env!("CARGO_BIN_EXE_hopf-wheelset");
 /// Bound on any one wait of a test (discovery is 1–3 s; a default sweep 0.1 s).
 pub const TIMEOUT: Duration = Duration::from_secs(40);
+/// Bound on one rclpy peer process (a wedged interpreter), far above any command's own waits.
+pub const PEER_GUARD: Duration = Duration::from_secs(600);
 
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -169,14 +171,17 @@ pub fn peer_in(domain: u16, args: &[&str]) -> Result<Value, String> {
         .stderr(Stdio::piped())
         .spawn()
         .expect("start the rclpy peer");
-    // the peer bounds its own waits; this guard only catches a wedged interpreter. Output is
-    // drained while waiting (a full pipe would block the peer).
+    // the peer bounds each of its own waits by --timeout; this guard only catches a wedged
+    // interpreter, so it must outlast a command made of many waits (`burst` of 60 changes waits
+    // for 30 full recomputations in turn: 36 s idle, over 120 s on a loaded 2-core machine,
+    // where the old guard of 3 x TIMEOUT killed a working peer). Output is drained while
+    // waiting (a full pipe would block the peer).
     let pid = child.id();
     let (tx, rx) = mpsc::channel();
     std::thread::spawn(move || {
         let _ = tx.send(child.wait_with_output());
     });
-    let out = match rx.recv_timeout(TIMEOUT * 3) {
+    let out = match rx.recv_timeout(PEER_GUARD) {
         Ok(out) => out.unwrap(),
         Err(_) => {
             let _ = Command::new("kill").arg("-9").arg(pid.to_string()).status();
