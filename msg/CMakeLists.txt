@@ -5,8 +5,9 @@ find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(builtin_interfaces REQUIRED)
 find_package(std_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
-# The Rust node (src/ros/messages.rs) mirrors these field for field; tests/msg_layout.rs checks it.
+# The Rust node (src/ros/messages.rs, src/ros/chart_messages.rs) mirrors these field for field; tests/msg_layout.rs checks it.
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Complex.msg"
   "msg/ResultStatus.msg"
@@ -19,8 +20,14 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ContinuedBranch.msg"
   "msg/Branch.msg"
   "msg/TimeSeries.msg"
+  "msg/ChartPoint.msg"
+  "msg/HopfCurvePoint.msg"
+  "msg/FoldCurvePoint.msg"
+  "msg/BautinPoint.msg"
+  "msg/Chart.msg"
   "srv/GetOrbit.srv"
-  DEPENDENCIES builtin_interfaces std_msgs
+  "action/StabilityChart.action"
+  DEPENDENCIES builtin_interfaces std_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

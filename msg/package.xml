@@ -6,7 +6,8 @@
   <description>
     Messages and the service of the hopf-wheelset node: the Hopf point (onset of hunting) of a
     railway wheelset, Weber's branch of periodic orbits, simulated time series, and the orbit at a
-    requested forward speed.
+    requested forward speed, and the stability-chart action (critical speeds against a design
+    parameter).
   </description>
   <maintainer email="hopf-wheelset@example.invalid">hopf-wheelset developers</maintainer>
   <license>MIT OR Apache-2.0</license>
@@ -16,6 +17,7 @@
 
   <depend>builtin_interfaces</depend>
   <depend>std_msgs</depend>
+  <depend>action_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 

@@ -246,12 +246,12 @@ print(path)
     );
 }
 
-/// Compares every `type_hashes` entry of the `*.json` files rosidl wrote under `share` (msg/ and
-/// srv/: the package's own types and the types they reference) with
+/// Compares every `type_hashes` entry of the `*.json` files rosidl wrote under `share` (msg/,
+/// srv/ and action/: the package's own types and the types they reference) with
 /// `hopf_wheelset::ros::type_hash::rihs01`; returns how many distinct types were compared.
 fn check_type_hashes(share: &Path) -> usize {
     let mut seen = std::collections::BTreeMap::new();
-    for sub in ["msg", "srv"] {
+    for sub in ["msg", "srv", "action"] {
         let dir = share.join(sub);
         let Ok(rd) = std::fs::read_dir(&dir) else {
             continue;
@@ -287,6 +287,21 @@ fn check_type_hashes(share: &Path) -> usize {
         );
     }
     assert!(seen.contains_key("hopf_wheelset_msgs/srv/GetOrbit"));
+    for t in [
+        "StabilityChart",
+        "StabilityChart_Goal",
+        "StabilityChart_Result",
+        "StabilityChart_Feedback",
+        "StabilityChart_SendGoal",
+        "StabilityChart_GetResult",
+        "StabilityChart_FeedbackMessage",
+    ] {
+        assert!(
+            seen.contains_key(&format!("hopf_wheelset_msgs/action/{t}")),
+            "no hash of action/{t} in {}",
+            share.display()
+        );
+    }
     seen.len()
 }
 

@@ -5,6 +5,7 @@
 //! names and types instead of bytes.
 #![cfg(feature = "ros")]
 
+use hopf_wheelset::ros::chart_messages as c;
 use hopf_wheelset::ros::messages::{self as m};
 use serde::ser::{self, Serialize};
 use std::collections::BTreeMap;
@@ -297,6 +298,16 @@ fn definitions() -> BTreeMap<String, MsgDef> {
             }
         }
     }
+    for e in std::fs::read_dir(msg_dir().join("action")).unwrap() {
+        let path = e.unwrap().path();
+        let stem = path.file_stem().unwrap().to_str().unwrap().to_string();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let parts: Vec<&str> = text.split("\n---").collect();
+        assert_eq!(parts.len(), 3, "{} has not three parts", path.display());
+        for (part, suffix) in parts.iter().zip(["Goal", "Result", "Feedback"]) {
+            out.insert(format!("{stem}_{suffix}"), parse_msg(part));
+        }
+    }
     out
 }
 
@@ -348,6 +359,18 @@ fn check(ty: &Ty, defs: &BTreeMap<String, MsgDef>, checked: &mut Vec<String>) {
     }
 }
 
+/// A chart message (`Chart` or the action's result) with one element in every sequence.
+fn chart_example<T: From<c::Chart>>() -> T {
+    T::from(c::Chart {
+        hopf_curve: vec![c::HopfCurvePoint::default()],
+        fold_curve: vec![c::FoldCurvePoint::default()],
+        bautin_points: vec![c::BautinPoint::default()],
+        fold_curve_ends: vec![String::new()],
+        points: vec![c::ChartPoint::default()],
+        ..Default::default()
+    })
+}
+
 fn examples() -> Vec<Ty> {
     let mut hopf = m::HopfPoint::default();
     hopf.parameter_names.push(String::new());
@@ -386,6 +409,10 @@ fn examples() -> Vec<Ty> {
         layout(&orbit),
         layout(&m::GetOrbitRequest::default()),
         layout(&resp),
+        layout(&chart_example::<c::Chart>()),
+        layout(&chart_example::<c::StabilityChartResult>()),
+        layout(&c::StabilityChartGoal::default()),
+        layout(&c::StabilityChartFeedback::default()),
     ]
 }
 
@@ -432,7 +459,7 @@ fn the_recorder_sees_a_moved_or_retyped_field() {
 #[test]
 fn the_interface_package_lists_every_file_it_has() {
     let cmake = std::fs::read_to_string(msg_dir().join("CMakeLists.txt")).unwrap();
-    for sub in ["msg", "srv"] {
+    for sub in ["msg", "srv", "action"] {
         for e in std::fs::read_dir(msg_dir().join(sub)).unwrap() {
             let f = e.unwrap().file_name().into_string().unwrap();
             assert!(

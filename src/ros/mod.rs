@@ -2,6 +2,9 @@
 //! ROS 2 graph. Everything ROS lives here; the core never depends on it.
 //!
 //! - [`args`]: `--ros-args` and `ROS_DOMAIN_ID` (ros2-client parses neither);
+//! - [`chart_action`]: the action `~/compute_stability_chart` and the latched `~/stability_chart`;
+//! - [`chart_adapter`]: the stability chart until `crate::chart` is in main (temporary);
+//! - [`chart_messages`]: serde mirrors of the chart's messages and action;
 //! - [`duplicate`]: refusing to start beside a node of the same name;
 //! - [`log`]: the node's logger (`/rosout` and stderr);
 //! - [`messages`]: serde mirrors of `msg/` (`hopf_wheelset_msgs`);
@@ -16,6 +19,9 @@
 //! - [`type_hash`]: RIHS01 type hashes of the interfaces, as rosidl computes them.
 
 pub mod args;
+pub mod chart_action;
+pub mod chart_adapter;
+pub mod chart_messages;
 pub mod duplicate;
 pub mod log;
 pub mod messages;

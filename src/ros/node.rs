@@ -144,6 +144,7 @@ async fn run(
     }
     let private = private_namespace(&ros);
     let endpoints = create_endpoints(&mut node, &private)?;
+    let chart = super::chart_action::create(&mut node, &private)?;
     let fq_name = node.fully_qualified_name();
     let param_servers = param_services::create(&mut node, &fq_name, service_qos(), reply_qos())?;
     let node = Arc::new(node);
@@ -156,10 +157,11 @@ async fn run(
         &Drain(log.clone()),
     );
     log.info(&format!(
-        "node {} on ROS_DOMAIN_ID {domain}: publishing {private}/{{hopf_point,branch,branch_point,time_series,continued_branch}}, serving {private}/get_orbit",
+        "node {} on ROS_DOMAIN_ID {domain}: publishing {private}/{{hopf_point,branch,branch_point,time_series,continued_branch}}, serving {private}/get_orbit, action {private}/compute_stability_chart (result latched on {private}/stability_chart)",
         node.fully_qualified_name()
     ));
     spawn_computation(endpoints, jobs, &bridge, &log);
+    super::chart_action::spawn(chart, Arc::clone(&bridge), log.clone())?;
     let refused =
         wait_until_stopped(&ctx, &node.fully_qualified_name(), allow_duplicate, &log).await;
     match &refused {

@@ -45,8 +45,11 @@ pub struct TypeDescription {
 
 /// The interface package's files, compiled in.
 const OWN: &[(&str, &str)] = &[
+    ("BautinPoint", include_str!("../../msg/msg/BautinPoint.msg")),
     ("Branch", include_str!("../../msg/msg/Branch.msg")),
     ("BranchPoint", include_str!("../../msg/msg/BranchPoint.msg")),
+    ("Chart", include_str!("../../msg/msg/Chart.msg")),
+    ("ChartPoint", include_str!("../../msg/msg/ChartPoint.msg")),
     ("Complex", include_str!("../../msg/msg/Complex.msg")),
     (
         "ContinuationPoint",
@@ -55,6 +58,14 @@ const OWN: &[(&str, &str)] = &[
     (
         "ContinuedBranch",
         include_str!("../../msg/msg/ContinuedBranch.msg"),
+    ),
+    (
+        "FoldCurvePoint",
+        include_str!("../../msg/msg/FoldCurvePoint.msg"),
+    ),
+    (
+        "HopfCurvePoint",
+        include_str!("../../msg/msg/HopfCurvePoint.msg"),
     ),
     ("HopfPoint", include_str!("../../msg/msg/HopfPoint.msg")),
     ("Orbit", include_str!("../../msg/msg/Orbit.msg")),
@@ -70,6 +81,10 @@ const OWN: &[(&str, &str)] = &[
     ("TimeSeries", include_str!("../../msg/msg/TimeSeries.msg")),
 ];
 const OWN_SRV: &[(&str, &str)] = &[("GetOrbit", include_str!("../../msg/srv/GetOrbit.srv"))];
+const OWN_ACTION: &[(&str, &str)] = &[(
+    "StabilityChart",
+    include_str!("../../msg/action/StabilityChart.action"),
+)];
 const PACKAGE: &str = super::messages::PACKAGE;
 
 /// Jazzy's `.msg` text of the other packages' types that ours reference.
@@ -79,6 +94,7 @@ const STD: &[(&str, &str)] = &[
         "std_msgs/msg/Header",
         "builtin_interfaces/Time stamp\nstring frame_id\n",
     ),
+    ("unique_identifier_msgs/msg/UUID", "uint8[16] uuid\n"),
     (
         "service_msgs/msg/ServiceEventInfo",
         "uint8 REQUEST_SENT = 0\nuint8 REQUEST_RECEIVED = 1\nuint8 RESPONSE_SENT = 2\n\
@@ -249,47 +265,113 @@ pub fn individual_descriptions() -> Result<BTreeMap<String, TypeDescription>, St
         let (req, res) = text
             .split_once("\n---")
             .ok_or_else(|| format!("msg/srv/{name}.srv has no `---`"))?;
-        let base = format!("{PACKAGE}/srv/{name}");
-        let nested = |t: &str, id: u8, capacity: u64, field_name: &str| Field {
-            name: field_name.to_string(),
-            type_id: id,
-            capacity,
-            string_capacity: 0,
-            nested_type_name: format!("{base}_{t}"),
-        };
-        add(
-            format!("{base}_Request"),
-            parse_fields(req, PACKAGE).map_err(|e| format!("msg/srv/{name}.srv: {e}"))?,
-        );
-        add(
-            format!("{base}_Response"),
-            parse_fields(res, PACKAGE).map_err(|e| format!("msg/srv/{name}.srv: {e}"))?,
-        );
-        // what rosidl adds for every service: the event message and the service type itself
-        add(
-            format!("{base}_Event"),
-            vec![
-                Field {
-                    name: "info".into(),
-                    type_id: 1,
-                    capacity: 0,
-                    string_capacity: 0,
-                    nested_type_name: "service_msgs/msg/ServiceEventInfo".into(),
-                },
-                nested("Request", 97, 1, "request"),
-                nested("Response", 97, 1, "response"),
-            ],
-        );
-        add(
-            base.clone(),
-            vec![
-                nested("Request", 1, 0, "request_message"),
-                nested("Response", 1, 0, "response_message"),
-                nested("Event", 1, 0, "event_message"),
-            ],
-        );
+        let parse =
+            |t: &str| parse_fields(t, PACKAGE).map_err(|e| format!("msg/srv/{name}.srv: {e}"));
+        for d in service(&format!("{PACKAGE}/srv/{name}"), parse(req)?, parse(res)?) {
+            add(d.type_name, d.fields);
+        }
+    }
+    for (name, text) in OWN_ACTION {
+        for d in action(name, text)? {
+            add(d.type_name, d.fields);
+        }
     }
     Ok(all)
+}
+
+/// A field of nested type `type_name` (`type_id` 1 plain, 97 `[<=1]`).
+fn nested(field_name: &str, type_name: &str, type_id: u8, capacity: u64) -> Field {
+    Field {
+        name: field_name.to_string(),
+        type_id,
+        capacity,
+        string_capacity: 0,
+        nested_type_name: type_name.to_string(),
+    }
+}
+
+/// The descriptions rosidl makes for a service `base` (`pkg/srv/Name`, or
+/// `pkg/action/Name_SendGoal`): its request and response, the event message and the service type.
+fn service(base: &str, req: Vec<Field>, res: Vec<Field>) -> Vec<TypeDescription> {
+    let d = |type_name: String, fields| TypeDescription { type_name, fields };
+    vec![
+        d(format!("{base}_Request"), req),
+        d(format!("{base}_Response"), res),
+        d(
+            format!("{base}_Event"),
+            vec![
+                nested("info", "service_msgs/msg/ServiceEventInfo", 1, 0),
+                nested("request", &format!("{base}_Request"), 97, 1),
+                nested("response", &format!("{base}_Response"), 97, 1),
+            ],
+        ),
+        d(
+            base.to_string(),
+            vec![
+                nested("request_message", &format!("{base}_Request"), 1, 0),
+                nested("response_message", &format!("{base}_Response"), 1, 0),
+                nested("event_message", &format!("{base}_Event"), 1, 0),
+            ],
+        ),
+    ]
+}
+
+/// The descriptions rosidl makes for the action `name` (`.action` text `text`): goal, result
+/// and feedback, the SendGoal and GetResult services, the feedback message and the action type
+/// (`rosidl_generator_type_description.add_action`; the services' fields as
+/// `rosidl_parser.definition.Action` defines them).
+fn action(name: &str, text: &str) -> Result<Vec<TypeDescription>, String> {
+    let parts: Vec<&str> = text.split("\n---").collect();
+    let [goal, result, feedback] = parts[..] else {
+        return Err(format!("msg/action/{name}.action: not three parts"));
+    };
+    let parse =
+        |t: &str| parse_fields(t, PACKAGE).map_err(|e| format!("msg/action/{name}.action: {e}"));
+    let base = format!("{PACKAGE}/action/{name}");
+    let t = |suffix: &str| format!("{base}_{suffix}");
+    let uuid = || nested("goal_id", "unique_identifier_msgs/msg/UUID", 1, 0);
+    let d = |type_name: String, fields| TypeDescription { type_name, fields };
+    let mut out = vec![
+        d(t("Goal"), parse(goal)?),
+        d(t("Result"), parse(result)?),
+        d(t("Feedback"), parse(feedback)?),
+        d(
+            t("FeedbackMessage"),
+            vec![uuid(), nested("feedback", &t("Feedback"), 1, 0)],
+        ),
+        d(
+            base.clone(),
+            vec![
+                nested("goal", &t("Goal"), 1, 0),
+                nested("result", &t("Result"), 1, 0),
+                nested("feedback", &t("Feedback"), 1, 0),
+                nested("send_goal_service", &t("SendGoal"), 1, 0),
+                nested("get_result_service", &t("GetResult"), 1, 0),
+                nested("feedback_message", &t("FeedbackMessage"), 1, 0),
+            ],
+        ),
+    ];
+    let plain = |n: &str, type_id: u8| Field {
+        name: n.to_string(),
+        type_id,
+        capacity: 0,
+        string_capacity: 0,
+        nested_type_name: String::new(),
+    };
+    out.extend(service(
+        &t("SendGoal"),
+        vec![uuid(), nested("goal", &t("Goal"), 1, 0)],
+        vec![
+            plain("accepted", 15),
+            nested("stamp", "builtin_interfaces/msg/Time", 1, 0),
+        ],
+    ));
+    out.extend(service(
+        &t("GetResult"),
+        vec![uuid()],
+        vec![plain("status", 2), nested("result", &t("Result"), 1, 0)],
+    ));
+    Ok(out)
 }
 
 fn json_str(out: &mut String, s: &str) {
@@ -369,7 +451,8 @@ pub fn hashable_json(
     Ok(out)
 }
 
-/// `RIHS01_<sha256 hex>` of `type_name` (`pkg/msg/Type` or `pkg/srv/Type`), for the interface
+/// `RIHS01_<sha256 hex>` of `type_name` (`pkg/msg/Type`, `pkg/srv/Type` or `pkg/action/Type`, and
+/// their parts), for the interface
 /// package's types (computed from its files) and the standard types of [`STANDARD`].
 pub fn rihs01(type_name: &str) -> Result<String, String> {
     if let Some((_, h)) = STANDARD.iter().find(|(n, _)| *n == type_name) {

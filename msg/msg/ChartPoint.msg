@@ -1,0 +1,8 @@
+# One row of a stability chart: the critical speeds at one value of the chart's parameter.
+# SI units (REP-103); the parameter value is in the parameter's own unit (`hopf-wheelset params`).
+
+float64 parameter_value           # value of the chart's parameter there (its own unit)
+float64 linear_critical_speed     # V0, the Hopf point: the straight run loses stability above it (m/s)
+float64 nonlinear_critical_speed  # the fold of cycles below V0 (bistable between it and V0) (m/s); NaN: none there
+float64 first_lyapunov            # l1 at the Hopf point (dimensionless; < 0 supercritical, > 0 subcritical)
+string regime                     # supercritical | subcritical_with_fold | subcritical_no_fold | subcritical_branch_failed

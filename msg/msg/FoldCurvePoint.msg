@@ -1,0 +1,9 @@
+# One point of the fold-of-cycles curve of a stability chart: the fold of the branch of periodic
+# orbits (the nonlinear critical speed) at one value of the chart's parameter. SI units (REP-103).
+
+float64 parameter_value           # value of the chart's parameter (its own unit)
+float64 fold_speed                # forward speed of the fold (m/s)
+float64 period                    # period of the orbit at the fold (s)
+float64 lateral_amplitude         # max|z| of that orbit (dimensionless, z = y/b)
+float64 lateral_amplitude_m       # max|y| = b max|z| (m)
+float64 yaw_amplitude             # max|theta| (rad)

@@ -1,0 +1,679 @@
+//! The action `~/compute_stability_chart` (`hopf_wheelset_msgs/action/StabilityChart`) and the
+//! latched topic `~/stability_chart` (`hopf_wheelset_msgs/msg/Chart`).
+//!
+//! Built on ros2-client's plain [`ActionServer`] (its five endpoints, with the names and DDS
+//! types rclpy expects), with the goal state machine here, not ros2-client's
+//! `AsyncActionServer`, whose traps the node would otherwise have to work around:
+//! `send_result_response` waits until the client's GetResult request arrives (here a result is
+//! stored and sent whenever that request comes: nothing waits), finished results are forgotten
+//! (here the last [`KEPT_RESULTS`] are kept for late GetResult requests), aborted goals get no
+//! answer (here every accepted goal ends with a result: SUCCEEDED, CANCELED or ABORTED), and
+//! each cancel request would need its own dispatcher (here one task handles every request).
+//!
+//! Tasks: one **protocol task** (tokio) owns the action server: every [`POLL`] it takes all
+//! goal, cancel and result requests out of the DDS readers and answers them, and it publishes
+//! the feedback (at most one per [`FEEDBACK_INTERVAL`], always the latest, the last one of a
+//! goal before its result) and the goal statuses. The charts are computed one at a time, in
+//! acceptance order, on a **worker thread** of their own, never on the DDS tasks; a cancel sets
+//! the goal's flag, which the computation asks between steps. Goals: see `docs/ros.md`
+//! (up to [`MAX_WAITING`] goals wait behind the running one; bad goals and goals beyond that are
+//! rejected, the reason logged on `/rosout`).
+
+use super::chart_adapter as chart;
+use super::chart_messages::{
+    Chart, StabilityChartFeedback, StabilityChartGoal, StabilityChartResult,
+};
+use super::log::Log;
+use super::messages::{self, ParamsId, PACKAGE};
+use super::params::Bridge;
+use ros2_client::action::{
+    ActionServer, ActionServerQosPolicies, CancelGoalRequest, CancelGoalResponse, GetResultRequest,
+    GetResultResponse, GoalId, GoalInfo, GoalStatusEnum, SendGoalRequest, SendGoalResponse,
+};
+use ros2_client::action_msgs::{CancelGoalResponseEnum, GoalStatus, GoalStatusArray};
+use ros2_client::builtin_interfaces::Time;
+use ros2_client::qos::{Durability, History};
+use ros2_client::{
+    ActionTypeName, MessageTypeName, Name, Node, Publisher, QosProfile, RmwRequestId,
+};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::sync::mpsc;
+
+/// The action's name under the node's namespace.
+pub const ACTION: &str = "compute_stability_chart";
+/// The latched topic's name under the node's namespace.
+pub const TOPIC: &str = "stability_chart";
+/// How often the protocol task takes requests out of the DDS readers.
+pub const POLL: Duration = Duration::from_millis(10);
+/// Least time between two feedback messages.
+pub const FEEDBACK_INTERVAL: Duration = Duration::from_millis(50);
+/// Goals that may wait behind the running one; more are rejected.
+pub const MAX_WAITING: usize = 4;
+/// Finished goals whose results are kept for late GetResult requests.
+pub const KEPT_RESULTS: usize = 8;
+
+type Server = ActionServer<StabilityChartGoal, StabilityChartResult, StabilityChartFeedback>;
+
+/// The action server and the latched chart publisher.
+pub struct Endpoints {
+    server: Server,
+    latched: Publisher<Chart>,
+}
+
+/// QoS of the action's feedback topic: reliable, volatile, keep last 10 (rclpy's default).
+pub fn feedback_qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 10 })
+}
+
+/// Creates `~/compute_stability_chart` and `~/stability_chart` under `private`.
+pub fn create(node: &mut Node, private: &str) -> Result<Endpoints, String> {
+    let name =
+        |base: &str| Name::new(private, base).map_err(|e| format!("name {private}/{base}: {e:?}"));
+    let qos = ActionServerQosPolicies {
+        goal_service: super::node::reply_qos(),
+        result_service: super::node::reply_qos(),
+        cancel_service: super::node::reply_qos(),
+        feedback_publisher: feedback_qos(),
+        status_publisher: super::node::latched_qos(),
+    };
+    let server = node
+        .create_action_server(
+            ros2_client::ServiceMapping::Enhanced,
+            &name(ACTION)?,
+            &ActionTypeName::new(PACKAGE, "StabilityChart"),
+            qos,
+        )
+        .map_err(|e| format!("action {ACTION}: {e:?}"))?;
+    let qos = super::node::latched_qos();
+    let topic = node
+        .create_topic(&name(TOPIC)?, MessageTypeName::new(PACKAGE, "Chart"), &qos)
+        .map_err(|e| format!("topic {TOPIC}: {e:?}"))?;
+    let latched = node
+        .create_publisher(&topic, Some(qos))
+        .map_err(|e| format!("publisher {TOPIC}: {e:?}"))?;
+    Ok(Endpoints { server, latched })
+}
+
+/// Starts the worker thread and the protocol task.
+pub fn spawn(endpoints: Endpoints, bridge: Arc<Bridge>, log: Log) -> Result<(), String> {
+    let (work_tx, work_rx) = std::sync::mpsc::channel::<Work>();
+    let (event_tx, event_rx) = mpsc::unbounded_channel();
+    std::thread::Builder::new()
+        .name("chart-worker".into())
+        .spawn(move || worker(work_rx, event_tx))
+        .map_err(|e| format!("cannot start the chart worker: {e}"))?;
+    let protocol = Protocol {
+        server: endpoints.server,
+        latched: endpoints.latched,
+        goals: Vec::new(),
+        work: work_tx,
+        bridge,
+        log,
+        pending: None,
+        last_feedback: None,
+        finished: 0,
+    };
+    tokio::spawn(protocol.run(event_rx));
+    Ok(())
+}
+
+/// One goal for the worker.
+struct Work {
+    id: GoalId,
+    goal: StabilityChartGoal,
+    params: crate::model::WheelsetParams,
+    pid: ParamsId,
+    cancel: Arc<AtomicBool>,
+}
+
+/// What the worker reports.
+enum Event {
+    Started(GoalId),
+    Progress(GoalId, StabilityChartFeedback),
+    Finished(GoalId, GoalStatusEnum, Box<Chart>),
+}
+
+/// Computes the goals one at a time, in the order they were accepted.
+fn worker(rx: std::sync::mpsc::Receiver<Work>, tx: mpsc::UnboundedSender<Event>) {
+    for w in rx {
+        if w.cancel.load(Ordering::SeqCst) {
+            // cancelled while waiting: the protocol task has answered it already
+            continue;
+        }
+        let _ = tx.send(Event::Started(w.id));
+        let t = Instant::now();
+        let req = w.goal.request();
+        let mut progress = |p: &chart::ChartProgress| {
+            let _ = tx.send(Event::Progress(w.id, p.into()));
+        };
+        let cancelled = || w.cancel.load(Ordering::SeqCst);
+        let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            chart::compute_chart(&w.params, &req, &mut progress, &cancelled)
+        }));
+        let secs = t.elapsed().as_secs_f64();
+        let (status, msg) = match run {
+            Ok(Ok(c)) => {
+                let (status, text) = if c.complete {
+                    (
+                        GoalStatusEnum::Succeeded,
+                        format!("done: {} chart points in {secs:.3} s", c.points.len()),
+                    )
+                } else {
+                    (
+                        GoalStatusEnum::Canceled,
+                        format!(
+                            "cancelled after {secs:.3} s: partial chart ({} of {} Hopf-curve points, {} of {} chart points)",
+                            c.hopf_curve.len(),
+                            req.points,
+                            c.points.len(),
+                            req.points
+                        ),
+                    )
+                };
+                (status, Chart::from_chart(&w.goal, w.pid, &c, text, secs))
+            }
+            Ok(Err(e)) => (
+                GoalStatusEnum::Aborted,
+                Chart::empty(&w.goal, w.pid, format!("failed: {e}")),
+            ),
+            Err(_) => (
+                GoalStatusEnum::Aborted,
+                Chart::empty(
+                    &w.goal,
+                    w.pid,
+                    "failed: the chart computation panicked".into(),
+                ),
+            ),
+        };
+        let _ = tx.send(Event::Finished(w.id, status, Box::new(msg)));
+    }
+}
+
+/// One goal the server knows: active, or finished with its result kept.
+struct Goal {
+    id: GoalId,
+    stamp: Time,
+    status: GoalStatusEnum,
+    cancel: Arc<AtomicBool>,
+    goal: StabilityChartGoal,
+    pid: ParamsId,
+    result: Option<StabilityChartResult>,
+    /// GetResult requests waiting for the result.
+    waiting: Vec<RmwRequestId>,
+    /// Order of finishing (for keeping the last [`KEPT_RESULTS`]).
+    finished: u64,
+}
+
+impl Goal {
+    fn active(&self) -> bool {
+        matches!(
+            self.status,
+            GoalStatusEnum::Accepted | GoalStatusEnum::Executing | GoalStatusEnum::Canceling
+        )
+    }
+}
+
+struct Protocol {
+    server: Server,
+    latched: Publisher<Chart>,
+    goals: Vec<Goal>,
+    work: std::sync::mpsc::Sender<Work>,
+    bridge: Arc<Bridge>,
+    log: Log,
+    /// The latest feedback not yet published.
+    pending: Option<(GoalId, StabilityChartFeedback)>,
+    last_feedback: Option<Instant>,
+    finished: u64,
+}
+
+impl Protocol {
+    async fn run(mut self, mut events: mpsc::UnboundedReceiver<Event>) {
+        let mut tick = tokio::time::interval(POLL);
+        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+        loop {
+            tokio::select! {
+                _ = tick.tick() => self.poll(),
+                ev = events.recv() => match ev {
+                    Some(ev) => self.on_event(ev),
+                    None => return,
+                },
+            }
+            self.flush_feedback(false);
+        }
+    }
+
+    /// Takes every request out of the three services' readers and answers it.
+    fn poll(&mut self) {
+        loop {
+            match self.server.receive_goal() {
+                Ok(Some((id, req))) => self.on_goal(id, req),
+                Ok(None) => break,
+                Err(e) => {
+                    self.log.warn(&format!("{ACTION}: bad goal request: {e:?}"));
+                    break;
+                }
+            }
+        }
+        loop {
+            match self.server.receive_cancel_request() {
+                Ok(Some((id, req))) => self.on_cancel(id, &req),
+                Ok(None) => break,
+                Err(e) => {
+                    self.log
+                        .warn(&format!("{ACTION}: bad cancel request: {e:?}"));
+                    break;
+                }
+            }
+        }
+        loop {
+            match self.server.receive_result_request() {
+                Ok(Some((id, req))) => self.on_result_request(id, req),
+                Ok(None) => break,
+                Err(e) => {
+                    self.log
+                        .warn(&format!("{ACTION}: bad result request: {e:?}"));
+                    break;
+                }
+            }
+        }
+    }
+
+    /// Why `goal` (id `id`) cannot be accepted now, if it cannot.
+    fn refusal(
+        &self,
+        id: GoalId,
+        goal: &StabilityChartGoal,
+        params: &crate::model::WheelsetParams,
+    ) -> Option<String> {
+        if self.goals.iter().any(|g| g.id == id) {
+            return Some("a goal with this id was sent before".into());
+        }
+        if let Err(e) = chart::validate_request(params, &goal.request()) {
+            return Some(e.to_string());
+        }
+        let active = self.goals.iter().filter(|g| g.active()).count();
+        (active > MAX_WAITING).then(|| {
+            format!(
+                "busy: one chart is being computed and {MAX_WAITING} goals are waiting (the most that may wait); send it again later"
+            )
+        })
+    }
+
+    fn on_goal(&mut self, req_id: RmwRequestId, req: SendGoalRequest<StabilityChartGoal>) {
+        let job = self.bridge.current();
+        let params = job.config.wheelset;
+        let g = req.goal;
+        let stamp = Time::now();
+        if let Some(why) = self.refusal(req.goal_id, &g, &params) {
+            self.log.warn(&format!(
+                "{ACTION}: goal {:?} rejected (parameter `{}`, from {} to {}, {} points, log {}): {why}",
+                req.goal_id, g.parameter, g.from_value, g.to_value, g.points, g.log_spacing
+            ));
+            self.respond_goal(req_id, false, stamp);
+            return;
+        }
+        let pid = ParamsId {
+            revision: job.revision,
+            hash: messages::parameters_hash(&job.config),
+        };
+        let cancel = Arc::new(AtomicBool::new(false));
+        let waiting = self.goals.iter().filter(|x| x.active()).count();
+        self.goals.push(Goal {
+            id: req.goal_id,
+            stamp,
+            status: GoalStatusEnum::Accepted,
+            cancel: Arc::clone(&cancel),
+            goal: g.clone(),
+            pid,
+            result: None,
+            waiting: vec![],
+            finished: 0,
+        });
+        self.respond_goal(req_id, true, stamp);
+        self.log.info(&format!(
+            "{ACTION}: goal {:?} accepted: `{}` from {} to {}, {} points{} (parameter revision {}){}",
+            req.goal_id,
+            g.parameter,
+            g.from_value,
+            g.to_value,
+            g.points,
+            if g.log_spacing { ", log spaced" } else { "" },
+            job.revision,
+            if waiting > 0 { format!("; queued behind {waiting}") } else { String::new() }
+        ));
+        let work = Work {
+            id: req.goal_id,
+            goal: g,
+            params,
+            pid,
+            cancel,
+        };
+        if self.work.send(work).is_err() {
+            self.finish(
+                req.goal_id,
+                GoalStatusEnum::Aborted,
+                None,
+                "failed: the chart worker has stopped",
+            );
+        }
+        self.publish_statuses();
+    }
+
+    fn respond_goal(&self, req_id: RmwRequestId, accepted: bool, stamp: Time) {
+        if let Err(e) = self
+            .server
+            .send_goal_response(req_id, SendGoalResponse { accepted, stamp })
+        {
+            self.log
+                .warn(&format!("{ACTION}: goal response failed: {e:?}"));
+        }
+    }
+
+    fn on_cancel(&mut self, req_id: RmwRequestId, req: &CancelGoalRequest) {
+        let info = cancel_goal_info(req);
+        let targets: Vec<usize> = match &info {
+            Some(info) => self
+                .goals
+                .iter()
+                .enumerate()
+                .filter(|(_, g)| {
+                    matches!(
+                        g.status,
+                        GoalStatusEnum::Accepted | GoalStatusEnum::Executing
+                    )
+                })
+                .filter(|(_, g)| cancel_selects(info, g.id, g.stamp))
+                .map(|(i, _)| i)
+                .collect(),
+            None => vec![],
+        };
+        let mut canceling = Vec::with_capacity(targets.len());
+        let mut not_started = Vec::new();
+        for i in targets {
+            let g = &mut self.goals[i];
+            g.cancel.store(true, Ordering::SeqCst);
+            canceling.push(GoalInfo {
+                goal_id: g.id,
+                stamp: g.stamp,
+            });
+            if g.status == GoalStatusEnum::Accepted {
+                not_started.push(g.id);
+            }
+            g.status = GoalStatusEnum::Canceling;
+        }
+        let return_code = if !canceling.is_empty() {
+            CancelGoalResponseEnum::None
+        } else {
+            match &info {
+                Some(i) if i.goal_id != GoalId::ZERO => {
+                    match self.goals.iter().find(|g| g.id == i.goal_id) {
+                        None => CancelGoalResponseEnum::UnknownGoal,
+                        Some(g) if !g.active() => CancelGoalResponseEnum::GoalTerminated,
+                        Some(_) => CancelGoalResponseEnum::Rejected,
+                    }
+                }
+                _ => CancelGoalResponseEnum::Rejected,
+            }
+        };
+        self.log.info(&format!(
+            "{ACTION}: cancel request for {:?}: {} goal(s) canceling ({return_code:?})",
+            info.as_ref().map(|i| i.goal_id),
+            canceling.len()
+        ));
+        let resp = CancelGoalResponse {
+            return_code,
+            goals_canceling: canceling,
+        };
+        if let Err(e) = self.server.send_cancel_response(req_id, resp) {
+            self.log
+                .warn(&format!("{ACTION}: cancel response failed: {e:?}"));
+        }
+        self.publish_statuses();
+        for id in not_started {
+            self.finish(
+                id,
+                GoalStatusEnum::Canceled,
+                None,
+                "cancelled before it started: no chart",
+            );
+        }
+    }
+
+    fn on_result_request(&mut self, req_id: RmwRequestId, req: GetResultRequest) {
+        match self.goals.iter_mut().find(|g| g.id == req.goal_id) {
+            Some(g) => match &g.result {
+                Some(r) => {
+                    let resp = GetResultResponse {
+                        status: g.status,
+                        result: r.clone(),
+                    };
+                    if let Err(e) = self.server.send_result(req_id, resp) {
+                        self.log
+                            .warn(&format!("{ACTION}: result response failed: {e:?}"));
+                    }
+                }
+                None => g.waiting.push(req_id),
+            },
+            None => {
+                let result = StabilityChartResult {
+                    status_text: format!(
+                        "unknown goal {:?}: never accepted, or finished longer ago than the last {KEPT_RESULTS} goals whose results are kept",
+                        req.goal_id
+                    ),
+                    ..Default::default()
+                };
+                let resp = GetResultResponse {
+                    status: GoalStatusEnum::Unknown,
+                    result,
+                };
+                if let Err(e) = self.server.send_result(req_id, resp) {
+                    self.log
+                        .warn(&format!("{ACTION}: result response failed: {e:?}"));
+                }
+            }
+        }
+    }
+
+    fn on_event(&mut self, ev: Event) {
+        match ev {
+            Event::Started(id) => {
+                if let Some(g) = self.goals.iter_mut().find(|g| g.id == id) {
+                    if g.status == GoalStatusEnum::Accepted {
+                        g.status = GoalStatusEnum::Executing;
+                        self.publish_statuses();
+                    }
+                }
+            }
+            Event::Progress(id, f) => {
+                if let Some((pid, _)) = &self.pending {
+                    if *pid != id {
+                        self.flush_feedback(true);
+                    }
+                }
+                self.pending = Some((id, f));
+            }
+            Event::Finished(id, status, chart) => {
+                if self.pending.as_ref().is_some_and(|(p, _)| *p == id) {
+                    self.flush_feedback(true);
+                }
+                let text = chart.status_text.clone();
+                self.finish(id, status, Some(*chart), &text);
+            }
+        }
+    }
+
+    /// Publishes the pending feedback if [`FEEDBACK_INTERVAL`] has passed (or `now`).
+    fn flush_feedback(&mut self, now: bool) {
+        let due = self
+            .last_feedback
+            .is_none_or(|t| t.elapsed() >= FEEDBACK_INTERVAL);
+        if !(now || due) {
+            return;
+        }
+        if let Some((id, f)) = self.pending.take() {
+            if self.goals.iter().any(|g| g.id == id && g.active()) {
+                if let Err(e) = self.server.send_feedback(id, f) {
+                    self.log.warn(&format!("{ACTION}: feedback failed: {e:?}"));
+                }
+                self.last_feedback = Some(Instant::now());
+            }
+        }
+    }
+
+    /// Ends goal `id` with `status` and its result (`chart`, or an empty one saying `text`);
+    /// answers the waiting GetResult requests; latches a complete chart.
+    fn finish(&mut self, id: GoalId, status: GoalStatusEnum, chart: Option<Chart>, text: &str) {
+        self.finished += 1;
+        let order = self.finished;
+        let Some(g) = self.goals.iter_mut().find(|g| g.id == id && g.active()) else {
+            return;
+        };
+        let chart = chart.unwrap_or_else(|| Chart::empty(&g.goal, g.pid, text.to_string()));
+        g.status = status;
+        g.finished = order;
+        let result = StabilityChartResult::from(chart.clone());
+        for req_id in g.waiting.drain(..) {
+            let resp = GetResultResponse {
+                status,
+                result: result.clone(),
+            };
+            if let Err(e) = self.server.send_result(req_id, resp) {
+                self.log
+                    .warn(&format!("{ACTION}: result response failed: {e:?}"));
+            }
+        }
+        g.result = Some(result);
+        self.log
+            .info(&format!("{ACTION}: goal {id:?} {status:?}: {text}"));
+        if status == GoalStatusEnum::Succeeded {
+            if let Err(e) = self.latched.publish(chart) {
+                self.log.warn(&format!("publishing {TOPIC} failed: {e:?}"));
+            }
+        }
+        self.forget_old();
+        self.publish_statuses();
+    }
+
+    /// Keeps the active goals and the last [`KEPT_RESULTS`] finished ones.
+    fn forget_old(&mut self) {
+        let mut done: Vec<u64> = self
+            .goals
+            .iter()
+            .filter(|g| !g.active())
+            .map(|g| g.finished)
+            .collect();
+        if done.len() <= KEPT_RESULTS {
+            return;
+        }
+        done.sort_unstable();
+        let oldest_kept = done[done.len() - KEPT_RESULTS];
+        self.goals
+            .retain(|g| g.active() || g.finished >= oldest_kept);
+    }
+
+    fn publish_statuses(&self) {
+        let status_list = self
+            .goals
+            .iter()
+            .map(|g| GoalStatus {
+                goal_info: GoalInfo {
+                    goal_id: g.id,
+                    stamp: g.stamp,
+                },
+                status: g.status,
+            })
+            .collect();
+        if let Err(e) = self
+            .server
+            .send_goal_statuses(GoalStatusArray { status_list })
+        {
+            self.log.warn(&format!("{ACTION}: status failed: {e:?}"));
+        }
+    }
+}
+
+/// ros2-client 0.12.1 keeps `CancelGoalRequest`'s one field crate-private; its serde form is
+/// public, so the field is read back through it.
+fn cancel_goal_info(req: &CancelGoalRequest) -> Option<GoalInfo> {
+    #[derive(serde::Deserialize)]
+    struct Mirror {
+        goal_info: GoalInfo,
+    }
+    let v = serde_json::to_value(req).ok()?;
+    serde_json::from_value::<Mirror>(v)
+        .ok()
+        .map(|m| m.goal_info)
+}
+
+/// Whether a CancelGoal request for `info` selects the goal `id` accepted at `stamp`
+/// (`action_msgs/srv/CancelGoal`: zero id and zero stamp: every goal; zero id: every goal
+/// accepted at or before the stamp; an id: that goal, and with a stamp also those accepted at
+/// or before it).
+pub fn cancel_selects(info: &GoalInfo, id: GoalId, stamp: Time) -> bool {
+    let by_time = info.stamp != Time::ZERO && stamp <= info.stamp;
+    if info.goal_id == GoalId::ZERO {
+        info.stamp == Time::ZERO || by_time
+    } else {
+        info.goal_id == id || by_time
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn goal_id(n: u8) -> GoalId {
+        let mut b = [0u8; 16];
+        b[15] = n;
+        serde_json::from_value(serde_json::json!({ "uuid": b })).unwrap()
+    }
+
+    #[test]
+    fn cancel_requests_select_as_action_msgs_says() {
+        let a = goal_id(1);
+        let b = goal_id(2);
+        let t1 = Time::from_nanos(1_000);
+        let t2 = Time::from_nanos(2_000);
+        let all = GoalInfo {
+            goal_id: GoalId::ZERO,
+            stamp: Time::ZERO,
+        };
+        assert!(cancel_selects(&all, a, t1) && cancel_selects(&all, b, t2));
+        let before = GoalInfo {
+            goal_id: GoalId::ZERO,
+            stamp: t1,
+        };
+        assert!(cancel_selects(&before, a, t1) && !cancel_selects(&before, b, t2));
+        let one = GoalInfo {
+            goal_id: b,
+            stamp: Time::ZERO,
+        };
+        assert!(!cancel_selects(&one, a, t1) && cancel_selects(&one, b, t2));
+        let one_and_before = GoalInfo {
+            goal_id: b,
+            stamp: t1,
+        };
+        assert!(cancel_selects(&one_and_before, a, t1) && cancel_selects(&one_and_before, b, t2));
+    }
+
+    #[test]
+    fn the_cancel_requests_goal_is_read_back() {
+        // CancelGoalRequest has no public constructor: deserialize one as it comes off the wire
+        let id = goal_id(7);
+        let info = GoalInfo {
+            goal_id: id,
+            stamp: Time::from_nanos(5_000_000_007),
+        };
+        let req: CancelGoalRequest = serde_json::from_value(
+            serde_json::json!({ "goal_info": serde_json::to_value(&info).unwrap() }),
+        )
+        .unwrap();
+        let back = cancel_goal_info(&req).unwrap();
+        assert_eq!(back.goal_id, id);
+        assert_eq!(back.stamp, info.stamp);
+    }
+}
