@@ -10,8 +10,9 @@
 //! answer (here every accepted goal ends with a result: SUCCEEDED, CANCELED or ABORTED), and
 //! each cancel request would need its own dispatcher (here one task handles every request).
 //!
-//! Tasks: one **protocol task** (tokio) owns the action server: every [`POLL`] it takes all
-//! goal, cancel and result requests out of the DDS readers and answers them, and it publishes
+//! Tasks: three **receivers** (tokio) take the goal, cancel and result requests out of the DDS
+//! readers as they arrive (with `async_receive_*`, vendored ros2-client patch A2) and queue them
+//! for one **protocol task**, which owns the goals: it answers every request, and it publishes
 //! the feedback (at most one per [`FEEDBACK_INTERVAL`], always the latest, the last one of a
 //! goal before its result) and the goal statuses. The charts are computed one at a time, in
 //! acceptance order, on a **worker thread** of their own, never on the DDS tasks; a cancel sets
@@ -45,8 +46,6 @@ use tokio::sync::mpsc;
 pub const ACTION: &str = "compute_stability_chart";
 /// The latched topic's name under the node's namespace.
 pub const TOPIC: &str = "stability_chart";
-/// How often the protocol task takes requests out of the DDS readers.
-pub const POLL: Duration = Duration::from_millis(10);
 /// Least time between two feedback messages.
 pub const FEEDBACK_INTERVAL: Duration = Duration::from_millis(50);
 /// Goals that may wait behind the running one; more are rejected.
@@ -69,16 +68,24 @@ pub fn feedback_qos() -> QosProfile {
         .history(History::KeepLast { depth: 10 })
 }
 
-/// Creates `~/compute_stability_chart` and `~/stability_chart` under `private`.
-pub fn create(node: &mut Node, private: &str) -> Result<Endpoints, String> {
+/// Creates `~/compute_stability_chart` and `~/stability_chart` under `private`: the action's
+/// three services with `service_qos`, its status topic and `~/stability_chart` with
+/// `latched_qos` (the node's reliable, transient-local, keep-last-1), its feedback with
+/// [`feedback_qos`].
+pub fn create(
+    node: &mut Node,
+    private: &str,
+    service_qos: &QosProfile,
+    latched_qos: &QosProfile,
+) -> Result<Endpoints, String> {
     let name =
         |base: &str| Name::new(private, base).map_err(|e| format!("name {private}/{base}: {e:?}"));
     let qos = ActionServerQosPolicies {
-        goal_service: super::node::reply_qos(),
-        result_service: super::node::reply_qos(),
-        cancel_service: super::node::reply_qos(),
+        goal_service: service_qos.clone(),
+        result_service: service_qos.clone(),
+        cancel_service: service_qos.clone(),
         feedback_publisher: feedback_qos(),
-        status_publisher: super::node::latched_qos(),
+        status_publisher: latched_qos.clone(),
     };
     let server = node
         .create_action_server(
@@ -88,7 +95,7 @@ pub fn create(node: &mut Node, private: &str) -> Result<Endpoints, String> {
             qos,
         )
         .map_err(|e| format!("action {ACTION}: {e:?}"))?;
-    let qos = super::node::latched_qos();
+    let qos = latched_qos.clone();
     let topic = node
         .create_topic(&name(TOPIC)?, MessageTypeName::new(PACKAGE, "Chart"), &qos)
         .map_err(|e| format!("topic {TOPIC}: {e:?}"))?;
@@ -106,8 +113,11 @@ pub fn spawn(endpoints: Endpoints, bridge: Arc<Bridge>, log: Log) -> Result<(), 
         .name("chart-worker".into())
         .spawn(move || worker(work_rx, event_tx))
         .map_err(|e| format!("cannot start the chart worker: {e}"))?;
+    let server = Arc::new(endpoints.server);
+    let (req_tx, req_rx) = mpsc::channel(REQUEST_QUEUE);
+    spawn_receivers(&server, &req_tx, &log);
     let protocol = Protocol {
-        server: endpoints.server,
+        server,
         latched: endpoints.latched,
         goals: Vec::new(),
         work: work_tx,
@@ -117,8 +127,49 @@ pub fn spawn(endpoints: Endpoints, bridge: Arc<Bridge>, log: Log) -> Result<(), 
         last_feedback: None,
         finished: 0,
     };
-    tokio::spawn(protocol.run(event_rx));
+    tokio::spawn(protocol.run(req_rx, event_rx));
     Ok(())
+}
+
+/// Requests of the three services, as they arrive.
+enum Incoming {
+    Goal(RmwRequestId, SendGoalRequest<StabilityChartGoal>),
+    Cancel(RmwRequestId, CancelGoalRequest),
+    Result(RmwRequestId, GetResultRequest),
+}
+
+/// Requests waiting for the protocol task (small structs). Only when this many wait does a
+/// receiver stop taking requests out of its DDS reader.
+const REQUEST_QUEUE: usize = 1024;
+
+/// One task per service takes each request out of its DDS reader the moment it arrives (RustDDS
+/// drops samples a reader leaves untaken too long, docs/ros.md) and queues it for the protocol
+/// task, in arrival order.
+fn spawn_receivers(server: &Arc<Server>, tx: &mpsc::Sender<Incoming>, log: &Log) {
+    macro_rules! receiver {
+        ($method:ident, $variant:ident, $what:literal) => {{
+            let (server, tx, log) = (Arc::clone(server), tx.clone(), log.clone());
+            tokio::spawn(async move {
+                loop {
+                    match server.$method().await {
+                        Ok((id, req)) => {
+                            if tx.send(Incoming::$variant(id, req)).await.is_err() {
+                                return;
+                            }
+                        }
+                        Err(e) => {
+                            log.warn(&format!("{ACTION}: bad {} request: {e:?}", $what));
+                            // a reader that keeps failing must not spin
+                            tokio::time::sleep(Duration::from_millis(100)).await;
+                        }
+                    }
+                }
+            });
+        }};
+    }
+    receiver!(async_receive_goal, Goal, "goal");
+    receiver!(async_receive_cancel_request, Cancel, "cancel");
+    receiver!(async_receive_result_request, Result, "result");
 }
 
 /// One goal for the worker.
@@ -218,7 +269,7 @@ impl Goal {
 }
 
 struct Protocol {
-    server: Server,
+    server: Arc<Server>,
     latched: Publisher<Chart>,
     goals: Vec<Goal>,
     work: std::sync::mpsc::Sender<Work>,
@@ -231,54 +282,33 @@ struct Protocol {
 }
 
 impl Protocol {
-    async fn run(mut self, mut events: mpsc::UnboundedReceiver<Event>) {
-        let mut tick = tokio::time::interval(POLL);
-        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    async fn run(
+        mut self,
+        mut requests: mpsc::Receiver<Incoming>,
+        mut events: mpsc::UnboundedReceiver<Event>,
+    ) {
         loop {
+            // the pending feedback is due FEEDBACK_INTERVAL after the last one
+            let due = self
+                .last_feedback
+                .map_or_else(tokio::time::Instant::now, |t| {
+                    tokio::time::Instant::from_std(t + FEEDBACK_INTERVAL)
+                });
+            let pending = self.pending.is_some();
             tokio::select! {
-                _ = tick.tick() => self.poll(),
+                r = requests.recv() => match r {
+                    Some(Incoming::Goal(id, req)) => self.on_goal(id, req),
+                    Some(Incoming::Cancel(id, req)) => self.on_cancel(id, &req),
+                    Some(Incoming::Result(id, req)) => self.on_result_request(id, req),
+                    None => return,
+                },
                 ev = events.recv() => match ev {
                     Some(ev) => self.on_event(ev),
                     None => return,
                 },
+                _ = tokio::time::sleep_until(due), if pending => {}
             }
             self.flush_feedback(false);
-        }
-    }
-
-    /// Takes every request out of the three services' readers and answers it.
-    fn poll(&mut self) {
-        loop {
-            match self.server.receive_goal() {
-                Ok(Some((id, req))) => self.on_goal(id, req),
-                Ok(None) => break,
-                Err(e) => {
-                    self.log.warn(&format!("{ACTION}: bad goal request: {e:?}"));
-                    break;
-                }
-            }
-        }
-        loop {
-            match self.server.receive_cancel_request() {
-                Ok(Some((id, req))) => self.on_cancel(id, &req),
-                Ok(None) => break,
-                Err(e) => {
-                    self.log
-                        .warn(&format!("{ACTION}: bad cancel request: {e:?}"));
-                    break;
-                }
-            }
-        }
-        loop {
-            match self.server.receive_result_request() {
-                Ok(Some((id, req))) => self.on_result_request(id, req),
-                Ok(None) => break,
-                Err(e) => {
-                    self.log
-                        .warn(&format!("{ACTION}: bad result request: {e:?}"));
-                    break;
-                }
-            }
         }
     }
 
@@ -374,23 +404,20 @@ impl Protocol {
     }
 
     fn on_cancel(&mut self, req_id: RmwRequestId, req: &CancelGoalRequest) {
-        let info = cancel_goal_info(req);
-        let targets: Vec<usize> = match &info {
-            Some(info) => self
-                .goals
-                .iter()
-                .enumerate()
-                .filter(|(_, g)| {
-                    matches!(
-                        g.status,
-                        GoalStatusEnum::Accepted | GoalStatusEnum::Executing
-                    )
-                })
-                .filter(|(_, g)| cancel_selects(info, g.id, g.stamp))
-                .map(|(i, _)| i)
-                .collect(),
-            None => vec![],
-        };
+        let info = req.goal_info();
+        let targets: Vec<usize> = self
+            .goals
+            .iter()
+            .enumerate()
+            .filter(|(_, g)| {
+                matches!(
+                    g.status,
+                    GoalStatusEnum::Accepted | GoalStatusEnum::Executing
+                )
+            })
+            .filter(|(_, g)| cancel_selects(info, g.id, g.stamp))
+            .map(|(i, _)| i)
+            .collect();
         let mut canceling = Vec::with_capacity(targets.len());
         let mut not_started = Vec::new();
         for i in targets {
@@ -408,20 +435,16 @@ impl Protocol {
         let return_code = if !canceling.is_empty() {
             CancelGoalResponseEnum::None
         } else {
-            match &info {
-                Some(i) if i.goal_id != GoalId::ZERO => {
-                    match self.goals.iter().find(|g| g.id == i.goal_id) {
-                        None => CancelGoalResponseEnum::UnknownGoal,
-                        Some(g) if !g.active() => CancelGoalResponseEnum::GoalTerminated,
-                        Some(_) => CancelGoalResponseEnum::Rejected,
-                    }
-                }
-                _ => CancelGoalResponseEnum::Rejected,
+            match self.goals.iter().find(|g| g.id == info.goal_id) {
+                _ if info.goal_id == GoalId::ZERO => CancelGoalResponseEnum::Rejected,
+                None => CancelGoalResponseEnum::UnknownGoal,
+                Some(g) if !g.active() => CancelGoalResponseEnum::GoalTerminated,
+                Some(_) => CancelGoalResponseEnum::Rejected,
             }
         };
         self.log.info(&format!(
             "{ACTION}: cancel request for {:?}: {} goal(s) canceling ({return_code:?})",
-            info.as_ref().map(|i| i.goal_id),
+            info.goal_id,
             canceling.len()
         ));
         let resp = CancelGoalResponse {
@@ -596,19 +619,6 @@ impl Protocol {
     }
 }
 
-/// ros2-client 0.12.1 keeps `CancelGoalRequest`'s one field crate-private; its serde form is
-/// public, so the field is read back through it.
-fn cancel_goal_info(req: &CancelGoalRequest) -> Option<GoalInfo> {
-    #[derive(serde::Deserialize)]
-    struct Mirror {
-        goal_info: GoalInfo,
-    }
-    let v = serde_json::to_value(req).ok()?;
-    serde_json::from_value::<Mirror>(v)
-        .ok()
-        .map(|m| m.goal_info)
-}
-
 /// Whether a CancelGoal request for `info` selects the goal `id` accepted at `stamp`
 /// (`action_msgs/srv/CancelGoal`: zero id and zero stamp: every goal; zero id: every goal
 /// accepted at or before the stamp; an id: that goal, and with a stamp also those accepted at
@@ -662,18 +672,14 @@ mod tests {
 
     #[test]
     fn the_cancel_requests_goal_is_read_back() {
-        // CancelGoalRequest has no public constructor: deserialize one as it comes off the wire
+        // vendored ros2-client patch A1: the field was crate-private with no accessor
         let id = goal_id(7);
         let info = GoalInfo {
             goal_id: id,
             stamp: Time::from_nanos(5_000_000_007),
         };
-        let req: CancelGoalRequest = serde_json::from_value(
-            serde_json::json!({ "goal_info": serde_json::to_value(&info).unwrap() }),
-        )
-        .unwrap();
-        let back = cancel_goal_info(&req).unwrap();
-        assert_eq!(back.goal_id, id);
-        assert_eq!(back.stamp, info.stamp);
+        let req = CancelGoalRequest::new(info.clone());
+        assert_eq!(req.goal_info().goal_id, id);
+        assert_eq!(req.goal_info().stamp, info.stamp);
     }
 }

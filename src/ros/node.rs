@@ -144,7 +144,7 @@ async fn run(
     }
     let private = private_namespace(&ros);
     let endpoints = create_endpoints(&mut node, &private)?;
-    let chart = super::chart_action::create(&mut node, &private)?;
+    let chart = super::chart_action::create(&mut node, &private, &reply_qos(), &latched_qos())?;
     let fq_name = node.fully_qualified_name();
     let param_servers = param_services::create(&mut node, &fq_name, service_qos(), reply_qos())?;
     let node = Arc::new(node);
