@@ -26,6 +26,7 @@ use super::chart_messages::{
 };
 use super::log::Log;
 use super::messages::{self, ParamsId, PACKAGE};
+use super::names::Resolver;
 use super::params::Bridge;
 use ros2_client::action::{
     ActionServer, ActionServerQosPolicies, CancelGoalRequest, CancelGoalResponse, GetResultRequest,
@@ -34,9 +35,7 @@ use ros2_client::action::{
 use ros2_client::action_msgs::{CancelGoalResponseEnum, GoalStatus, GoalStatusArray};
 use ros2_client::builtin_interfaces::Time;
 use ros2_client::qos::{Durability, History};
-use ros2_client::{
-    ActionTypeName, MessageTypeName, Name, Node, Publisher, QosProfile, RmwRequestId,
-};
+use ros2_client::{ActionTypeName, MessageTypeName, Node, Publisher, QosProfile, RmwRequestId};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -59,6 +58,8 @@ type Server = ActionServer<StabilityChartGoal, StabilityChartResult, StabilityCh
 pub struct Endpoints {
     server: Server,
     latched: Publisher<Chart>,
+    /// "action …, latching …" with the resolved names, for the start-up log line.
+    pub names: String,
 }
 
 /// QoS of the action's feedback topic: reliable, volatile, keep last 10 (rclpy's default).
@@ -68,18 +69,25 @@ pub fn feedback_qos() -> QosProfile {
         .history(History::KeepLast { depth: 10 })
 }
 
-/// Creates `~/compute_stability_chart` and `~/stability_chart` under `private`: the action's
-/// three services with `service_qos`, its status topic and `~/stability_chart` with
-/// `latched_qos` (the node's reliable, transient-local, keep-last-1), its feedback with
-/// [`feedback_qos`].
+/// Creates `~/compute_stability_chart` and `~/stability_chart`, named through `names`
+/// (remapping): the action's three services with `service_qos`, its status topic and
+/// `~/stability_chart` with `latched_qos` (the node's reliable, transient-local, keep-last-1),
+/// its feedback with [`feedback_qos`].
 pub fn create(
     node: &mut Node,
-    private: &str,
+    names: &Resolver,
     service_qos: &QosProfile,
     latched_qos: &QosProfile,
 ) -> Result<Endpoints, String> {
-    let name =
-        |base: &str| Name::new(private, base).map_err(|e| format!("name {private}/{base}: {e:?}"));
+    let action = format!("~/{ACTION}");
+    let topic = format!("~/{TOPIC}");
+    let action_name = names.action_name(&action).map_err(|e| e.to_string())?;
+    let topic_name = names.topic_name(&topic).map_err(|e| e.to_string())?;
+    let described = format!(
+        "action {}, latching {}",
+        names.action(&action).unwrap_or_default(),
+        names.topic(&topic).unwrap_or_default()
+    );
     let qos = ActionServerQosPolicies {
         goal_service: service_qos.clone(),
         result_service: service_qos.clone(),
@@ -90,19 +98,23 @@ pub fn create(
     let server = node
         .create_action_server(
             ros2_client::ServiceMapping::Enhanced,
-            &name(ACTION)?,
+            &action_name,
             &ActionTypeName::new(PACKAGE, "StabilityChart"),
             qos,
         )
         .map_err(|e| format!("action {ACTION}: {e:?}"))?;
     let qos = latched_qos.clone();
     let topic = node
-        .create_topic(&name(TOPIC)?, MessageTypeName::new(PACKAGE, "Chart"), &qos)
+        .create_topic(&topic_name, MessageTypeName::new(PACKAGE, "Chart"), &qos)
         .map_err(|e| format!("topic {TOPIC}: {e:?}"))?;
     let latched = node
         .create_publisher(&topic, Some(qos))
         .map_err(|e| format!("publisher {TOPIC}: {e:?}"))?;
-    Ok(Endpoints { server, latched })
+    Ok(Endpoints {
+        server,
+        latched,
+        names: described,
+    })
 }
 
 /// Starts the worker thread and the protocol task.
