@@ -4,8 +4,10 @@
 //! second queued), and a late GetResult. Same harness and rules as `ros_interop.rs`: only inside
 //! a loopback-only network namespace (`scripts/netns-run.sh`), each test on its own domain.
 //!
-//! The charts are small (a few values of p3 on `params/flange_worn.yaml`, one flanged branch of
-//! about 0.4 s per value), so each test takes a few seconds.
+//! The Hopf curve of 1000 values takes about 15 ms, too short to cancel mid-way or to see a goal
+//! wait; the tests that need a long chart start the node with
+//! `HOPF_WHEELSET_TEST_CHART_STEP_DELAY_MS` (the worker sleeps that long at every continuation
+//! step; the numbers are not affected). Each test takes a few seconds.
 #![cfg(feature = "ros")]
 
 mod common;
@@ -48,8 +50,18 @@ fn chart_peer(node: &NodeProc, args: &[&str]) -> Value {
     })
 }
 
-fn worn_node(domain: u16) -> NodeProc {
-    let node = NodeProc::start(domain, &["--params-file", "params/flange_worn.yaml"]);
+/// A node on `domain` with default parameters; every continuation step of a chart takes at
+/// least `step_delay_ms` (0: as fast as it computes).
+fn chart_node(domain: u16, step_delay_ms: u64) -> NodeProc {
+    let mut cmd = Command::new(BIN);
+    cmd.arg("node").arg("--ros-args");
+    if step_delay_ms > 0 {
+        cmd.env(
+            hopf_wheelset::ros::chart_action::STEP_DELAY_ENV,
+            step_delay_ms.to_string(),
+        );
+    }
+    let node = NodeProc::spawn(cmd, domain);
     node.wait_log("compute_stability_chart");
     node
 }
@@ -67,15 +79,18 @@ fn feedback_arrives_and_the_result_is_the_chart_also_latched() {
     if !ready("action_feedback") {
         return;
     }
-    let node = worn_node(61);
+    let node = chart_node(61, 0);
+    // p3 over the paper's bound (76), p3 = 311.0145 h3 (3219 for the default h3 = 10.35): the
+    // Bautin point, supercritical below, subcritical above
     let got = chart_peer(
         &node,
-        &["goal", "/hopf_wheelset", "p3", "2e4", "2e6", "4", "--log"],
+        &["goal", "/hopf_wheelset", "p3", "1000", "1e4", "5", "--log"],
     );
     assert_eq!(got["accepted"], Value::Bool(true), "{got}");
     assert_eq!(u(&got["status"]), SUCCEEDED, "{got}");
     let r = &got["result"];
     assert_eq!(r["complete"], Value::Bool(true));
+    assert_eq!(r["hopf_curve_end"], "range_end");
     assert!(
         r["status_text"].as_str().unwrap().starts_with("done"),
         "{r}"
@@ -84,71 +99,64 @@ fn feedback_arrives_and_the_result_is_the_chart_also_latched() {
         .iter()
         .map(|s| u(&s["status"]))
         .collect();
-    assert!(statuses.contains(&EXECUTING), "{statuses:?}");
+    assert!(statuses.contains(&SUCCEEDED), "{statuses:?}");
 
-    // feedback: both phases in order, counts rising within a phase, at least one per flanged
-    // branch (each about 0.4 s, far longer than the 50 ms pacing). The node's last feedback
-    // (`done`) goes out just before the result; rclpy drops a goal's feedback that it handles
-    // after the result (its feedback callback is gone), so it may or may not be seen here.
+    // feedback: in phase order, at least one. The node's last feedback (`done`) goes out just
+    // before the result; rclpy drops a goal's feedback that it handles after the result (its
+    // feedback callback is gone), so it may or may not be seen here.
     let fb = arr(&got["feedback"]);
+    assert!(!fb.is_empty());
     let phases: Vec<&str> = fb.iter().map(|f| f["phase"].as_str().unwrap()).collect();
-    assert_eq!(phases.first(), Some(&"hopf_curve"), "{phases:?}");
     let rank = |p: &str| {
         ["hopf_curve", "fold_curve", "done"]
             .iter()
             .position(|q| *q == p)
     };
     assert!(
-        phases
-            .windows(2)
-            .all(|w| rank(w[0]) <= rank(w[1]) && rank(w[1]).is_some()),
+        phases.windows(2).all(|w| rank(w[0]) <= rank(w[1])) && rank(phases[0]).is_some(),
         "{phases:?}"
     );
-    let folds: Vec<&Value> = fb.iter().filter(|f| f["phase"] == "fold_curve").collect();
-    assert!(folds.len() >= 4, "one feedback per branch: {phases:?}");
-    assert_eq!(u(&folds.last().unwrap()["points_done"]), 4);
-    for w in folds.windows(2) {
-        assert!(u(&w[1]["points_done"]) > u(&w[0]["points_done"]));
-    }
-    assert!(fb.iter().all(|f| u(&f["points_total"]) == 4));
-    let last_fold = folds.last().unwrap();
-    assert_eq!(last_fold["has_latest"], Value::Bool(true));
-    // paced: no more than one per 50 ms over the computation
-    let span = f(&fb.last().unwrap()["t"]) - f(&fb[0]["t"]);
-    assert!(
-        (fb.len() as f64) <= span / 0.05 + 3.0,
-        "{} feedback messages in {span} s",
-        fb.len()
-    );
+    assert!(fb.iter().all(|f| u(&f["points_total"]) == 5));
 
-    // the numbers: as `hopf-wheelset critical-speeds` at each p3 (same parameters)
-    let hopf = arr(&r["hopf_curve"]);
+    // the numbers: the chart's rows as `hopf-wheelset hopf` at each p3 (an independent solve at
+    // the fixed value; the curve is continued), to 1e-8 relative
     let points = arr(&r["points"]);
-    assert_eq!((hopf.len(), points.len()), (4, 4));
-    let p3: Vec<f64> = hopf.iter().map(|h| f(&h["parameter_value"])).collect();
-    assert_eq!((p3[0], p3[3]), (2e4, 2e6), "{p3:?}");
-    for (i, v) in p3.iter().enumerate() {
-        let want = cli_args(&[
-            "critical-speeds",
-            "--json",
-            "--params",
-            "params/flange_worn.yaml",
-            "-p",
-            &format!("p3={v}"),
-        ]);
-        let cs = &want["critical_speeds"];
+    assert_eq!(points.len(), 5);
+    let samples: Vec<&Value> = arr(&r["hopf_curve"])
+        .iter()
+        .filter(|h| h["sample"] == Value::Bool(true))
+        .collect();
+    assert_eq!(samples.len(), 5);
+    let h3 = 10.35;
+    for (p, h) in points.iter().zip(&samples) {
+        let v = f(&p["parameter_value"]);
+        assert_eq!(f(&h["parameter_value"]), v);
+        let want = cli_args(&["hopf", "--json", "-p", &format!("p3={v}")]);
         let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
-        assert!(rel(f(&hopf[i]["critical_speed"]), f(&cs["linear"])) < 1e-12);
-        assert!(rel(f(&points[i]["linear_critical_speed"]), f(&cs["linear"])) < 1e-12);
-        let nl = f(&cs["nonlinear"]);
-        assert!(
-            rel(f(&points[i]["nonlinear_critical_speed"]), nl) < 1e-8,
-            "p3 = {v}: {} vs {nl}",
-            points[i]
-        );
-        assert_eq!(points[i]["regime"], "subcritical_with_fold");
+        assert!(rel(f(&p["linear_critical_speed"]), f(&want["critical_speed"])) < 1e-8);
+        assert!(rel(f(&h["period0"]), f(&want["period0"])) < 1e-8);
+        assert!(rel(f(&h["first_lyapunov"]), f(&want["first_lyapunov"])) < 1e-8);
+        let regime = if v < 311.0145 * h3 {
+            "supercritical"
+        } else {
+            "subcritical"
+        };
+        assert_eq!(p["regime"], regime, "p3 = {v}");
     }
-    assert_eq!(arr(&r["fold_curve"]).len(), 4);
+    // the Bautin point is the paper's bound (76), to 1e-7 relative
+    let b = arr(&r["bautin_points"]);
+    assert_eq!(b.len(), 1, "{b:?}");
+    let bound = 311.014_502_328_714_46 * h3;
+    assert!(
+        (f(&b[0]["parameter_value"]) - bound).abs() < 1e-7 * bound,
+        "{b:?}"
+    );
+    // no fold curve yet, and the result says why
+    assert!(arr(&r["fold_curve"]).is_empty());
+    assert!(arr(&r["fold_curve_ends"])[0]
+        .as_str()
+        .unwrap()
+        .starts_with("not_computed"));
     // the latched topic carries the same chart
     assert_eq!(got["latched"], *r);
 }
@@ -158,19 +166,22 @@ fn a_cancel_mid_way_gives_a_partial_result_within_one_step() {
     if !ready("action_cancel") {
         return;
     }
-    let node = worn_node(62);
+    // at least 10 ms per continuation step: 200 values take more than 2 s
+    let node = chart_node(62, 10);
     let got = chart_peer(
         &node,
         &[
             "goal",
             "/hopf_wheelset",
             "p3",
-            "2e4",
-            "2e6",
-            "12",
+            "1000",
+            "1e7",
+            "200",
             "--log",
             "--cancel-after-phase",
-            "fold_curve",
+            "hopf_curve",
+            "--cancel-after-points",
+            "20",
         ],
     );
     assert_eq!(u(&got["status"]), CANCELED, "{got}");
@@ -178,18 +189,35 @@ fn a_cancel_mid_way_gives_a_partial_result_within_one_step() {
     assert_eq!(u(&got["cancel"]["goals_canceling"]), 1);
     let r = &got["result"];
     assert_eq!(r["complete"], Value::Bool(false));
+    assert_eq!(r["hopf_curve_end"], "cancelled");
     assert!(
         r["status_text"].as_str().unwrap().contains("cancelled"),
         "{r}"
     );
-    // the partial chart: the whole Hopf curve, part of the fold phase
-    assert_eq!(arr(&r["hopf_curve"]).len(), 12);
+    // the partial chart: the rows computed before the cancel, in order
     let done = arr(&r["points"]).len();
-    assert!((1..12).contains(&done), "{done} chart points");
-    assert_eq!(arr(&r["fold_curve"]).len(), done);
-    // within one step (one flanged branch, about 0.4 s; bound 3 s for a loaded machine)
+    assert!((20..200).contains(&done), "{done} chart points");
+    let samples = arr(&r["hopf_curve"])
+        .iter()
+        .filter(|h| h["sample"] == Value::Bool(true))
+        .count();
+    assert_eq!(samples, done);
+    // within one step (10 ms here; bound 1 s for a loaded machine)
     let waited = f(&got["result_t"]) - f(&got["cancel"]["sent_t"]);
-    assert!(waited < 3.0, "result {waited} s after the cancel");
+    assert!(waited < 1.0, "result {waited} s after the cancel");
+    // feedback paced: at most one per 50 ms, and it kept coming (steps of 10 ms)
+    let fb = arr(&got["feedback"]);
+    let span = f(&fb.last().unwrap()["t"]) - f(&fb[0]["t"]);
+    assert!(span > 0.15, "feedback over {span} s");
+    assert!(
+        (fb.len() as f64) <= span / 0.05 + 3.0,
+        "{} feedback messages in {span} s",
+        fb.len()
+    );
+    assert!(fb.len() >= 3, "{} feedback messages", fb.len());
+    for w in fb.windows(2) {
+        assert!(u(&w[1]["points_done"]) >= u(&w[0]["points_done"]));
+    }
     // nothing partial is latched
     assert!(got["latched"].is_null(), "{}", got["latched"]);
 }
@@ -199,24 +227,27 @@ fn bad_goals_are_rejected_with_the_reason_on_rosout() {
     if !ready("action_bad") {
         return;
     }
-    let node = worn_node(63);
+    let node = chart_node(63, 0);
     let got = chart_peer(&node, &["bad", "/hopf_wheelset"]);
     let logs: Vec<&str> = arr(&got["rosout"])
         .iter()
         .map(|l| l["msg"].as_str().unwrap())
         .collect();
     for (case, says) in [
-        ("unknown_parameter", "unknown parameter `p33`"),
+        ("unknown_parameter", "unknown chart parameter `p33`"),
         (
             "not_a_model_parameter",
-            "unknown parameter `epsilon_points`",
+            "unknown chart parameter `epsilon_points`",
         ),
         ("empty_range", "is empty"),
         ("nan_range", "must be finite"),
         ("infinite_range", "must be finite"),
         ("too_many_points", "points = 100000"),
         ("too_few_points", "points = 1:"),
-        ("log_across_zero", "log spacing over -5000 to 6000"),
+        (
+            "log_across_zero",
+            "from -5000 to 6000: a log range needs from > 0",
+        ),
         ("invalid_value_in_range", "`mass` = -1"),
     ] {
         assert_eq!(got[case]["accepted"], Value::Bool(false), "{case}: {got}");
@@ -227,7 +258,7 @@ fn bad_goals_are_rejected_with_the_reason_on_rosout() {
         );
     }
     // and a good goal is still served afterwards
-    let ok = chart_peer(&node, &["goal", "/hopf_wheelset", "p3", "2e4", "2e5", "2"]);
+    let ok = chart_peer(&node, &["goal", "/hopf_wheelset", "p3", "1000", "1e4", "2"]);
     assert_eq!(u(&ok["status"]), SUCCEEDED, "{ok}");
 }
 
@@ -236,10 +267,11 @@ fn two_clients_at_once_the_second_goal_waits_for_the_first() {
     if !ready("action_two") {
         return;
     }
-    let node = worn_node(64);
+    // at least 5 ms per continuation step: 100 values take more than 0.5 s
+    let node = chart_node(64, 5);
     let got = chart_peer(
         &node,
-        &["two", "/hopf_wheelset", "p3", "2e4", "2e6", "3", "--log"],
+        &["two", "/hopf_wheelset", "p3", "1000", "1e7", "100", "--log"],
     );
     let runs = arr(&got["runs"]);
     assert!(
@@ -283,15 +315,15 @@ fn a_late_get_result_gets_the_kept_result() {
     if !ready("action_late") {
         return;
     }
-    let node = worn_node(65);
+    let node = chart_node(65, 0);
     let got = chart_peer(
         &node,
         &[
             "goal",
             "/hopf_wheelset",
             "p3",
-            "2e4",
-            "2e6",
+            "1000",
+            "1e4",
             "2",
             "--log",
             "--late-result",

@@ -311,4 +311,3 @@ fn a_bad_remap_rule_stops_the_node_naming_the_rule_and_the_reason() {
         );
     }
 }
-

@@ -10,10 +10,11 @@ float64 to_value                   # range end (the parameter's own unit)
 bool log_spacing                   # whether the chart points were log spaced
 uint32 parameters_revision         # the node's parameter revision the chart was computed from
 uint64 parameters_hash             # hash of that parameter set (as HopfPoint.parameters_hash)
-HopfCurvePoint[] hopf_curve        # the Hopf curve, in order of the parameter
+HopfCurvePoint[] hopf_curve        # the Hopf curve: every accepted continuation point, in order of the parameter
+string hopf_curve_end              # why it ended: range_end | cancelled | invalid at VALUE: why | lost at VALUE: why
 FoldCurvePoint[] fold_curve        # the fold-of-cycles curve, in order of the parameter
 BautinPoint[] bautin_points        # generalised Hopf points located on the Hopf curve
-string[] fold_curve_ends           # where and why the fold curve ends (e.g. at a Bautin point, at the range end)
+string[] fold_curve_ends           # where and why the fold curve ends, or why it is missing (not_computed: ...)
 ChartPoint[] points                # the chart sampled at the goal's `points` parameter values
 bool complete                      # false: cancelled or failed part way, the curves are what was computed
 string status_text                 # what happened (done, cancelled after N of M, or why it failed)

@@ -7,3 +7,4 @@ float64 gamma0                    # reciprocal speed at the Hopf point, Gamma0 =
 float64 period0                   # period of the linear oscillation at onset, T0 = 2 pi/beta (s)
 float64 first_lyapunov            # first Lyapunov coefficient l1 (dimensionless; < 0 supercritical)
 float64 criterion_64              # the paper's orbital-stability expression (64) (> 0: stable orbits)
+bool sample                       # true: at one of the chart's sample values (a row of Chart.points); false: a continuation step between them

@@ -20,7 +20,6 @@
 //! (up to [`MAX_WAITING`] goals wait behind the running one; bad goals and goals beyond that are
 //! rejected, the reason logged on `/rosout`).
 
-use super::chart_adapter as chart;
 use super::chart_messages::{
     Chart, StabilityChartFeedback, StabilityChartGoal, StabilityChartResult,
 };
@@ -28,6 +27,7 @@ use super::log::Log;
 use super::messages::{self, ParamsId, PACKAGE};
 use super::names::Resolver;
 use super::params::Bridge;
+use crate::chart;
 use ros2_client::action::{
     ActionServer, ActionServerQosPolicies, CancelGoalRequest, CancelGoalResponse, GetResultRequest,
     GetResultResponse, GoalId, GoalInfo, GoalStatusEnum, SendGoalRequest, SendGoalResponse,
@@ -123,7 +123,7 @@ pub fn spawn(endpoints: Endpoints, bridge: Arc<Bridge>, log: Log) -> Result<(), 
     let (event_tx, event_rx) = mpsc::unbounded_channel();
     std::thread::Builder::new()
         .name("chart-worker".into())
-        .spawn(move || worker(work_rx, event_tx))
+        .spawn(move || worker(work_rx, event_tx, step_delay()))
         .map_err(|e| format!("cannot start the chart worker: {e}"))?;
     let server = Arc::new(endpoints.server);
     let (req_tx, req_rx) = mpsc::channel(REQUEST_QUEUE);
@@ -201,7 +201,20 @@ enum Event {
 }
 
 /// Computes the goals one at a time, in the order they were accepted.
-fn worker(rx: std::sync::mpsc::Receiver<Work>, tx: mpsc::UnboundedSender<Event>) {
+/// Environment variable, for tests only: milliseconds (at most 1000) the worker sleeps at every
+/// progress report (every continuation step). The Hopf curve of 1000 values takes about 15 ms,
+/// too short to cancel a goal mid-way or to see a second goal wait from a test; the numbers are
+/// not affected.
+pub const STEP_DELAY_ENV: &str = "HOPF_WHEELSET_TEST_CHART_STEP_DELAY_MS";
+
+fn step_delay() -> Duration {
+    std::env::var(STEP_DELAY_ENV)
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+        .map_or(Duration::ZERO, |ms| Duration::from_millis(ms.min(1000)))
+}
+
+fn worker(rx: std::sync::mpsc::Receiver<Work>, tx: mpsc::UnboundedSender<Event>, delay: Duration) {
     for w in rx {
         if w.cancel.load(Ordering::SeqCst) {
             // cancelled while waiting: the protocol task has answered it already
@@ -212,6 +225,9 @@ fn worker(rx: std::sync::mpsc::Receiver<Work>, tx: mpsc::UnboundedSender<Event>)
         let req = w.goal.request();
         let mut progress = |p: &chart::ChartProgress| {
             let _ = tx.send(Event::Progress(w.id, p.into()));
+            if !delay.is_zero() {
+                std::thread::sleep(delay);
+            }
         };
         let cancelled = || w.cancel.load(Ordering::SeqCst);
         let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -229,11 +245,10 @@ fn worker(rx: std::sync::mpsc::Receiver<Work>, tx: mpsc::UnboundedSender<Event>)
                     (
                         GoalStatusEnum::Canceled,
                         format!(
-                            "cancelled after {secs:.3} s: partial chart ({} of {} Hopf-curve points, {} of {} chart points)",
-                            c.hopf_curve.len(),
-                            req.points,
+                            "cancelled after {secs:.3} s: partial chart ({} of {} chart points, {} Hopf-curve points)",
                             c.points.len(),
-                            req.points
+                            req.points,
+                            c.hopf_curve.len()
                         ),
                     )
                 };

@@ -3,8 +3,8 @@
 //! `StabilityChart` (goal, result, feedback), field for field and in the same order (CDR is
 //! positional; `tests/msg_layout.rs` checks each against its file). SI units (REP-103).
 
-use super::chart_adapter as chart;
 use super::messages::{Header, ParamsId};
+use crate::chart::{self, CurveEnd, FoldCurveEnd, Regime};
 use ros2_client::Message;
 use serde::{Deserialize, Serialize};
 
@@ -20,7 +20,7 @@ pub struct ChartPoint {
     pub nonlinear_critical_speed: f64,
     /// l1 (dimensionless).
     pub first_lyapunov: f64,
-    /// `supercritical`, `subcritical_with_fold` or `subcritical_no_fold`.
+    /// `supercritical`, `subcritical_with_fold`, `subcritical` or `degenerate`.
     pub regime: String,
 }
 impl Message for ChartPoint {}
@@ -32,7 +32,13 @@ impl From<&chart::ChartPoint> for ChartPoint {
             linear_critical_speed: p.linear_critical_speed,
             nonlinear_critical_speed: p.nonlinear_critical_speed.unwrap_or(f64::NAN),
             first_lyapunov: p.first_lyapunov,
-            regime: p.regime.to_string(),
+            regime: match p.regime {
+                Regime::Supercritical => "supercritical",
+                Regime::SubcriticalWithFold => "subcritical_with_fold",
+                Regime::Subcritical => "subcritical",
+                Regime::Degenerate => "degenerate",
+            }
+            .to_string(),
         }
     }
 }
@@ -53,6 +59,8 @@ pub struct HopfCurvePoint {
     pub first_lyapunov: f64,
     /// The paper's expression (64).
     pub criterion_64: f64,
+    /// At one of the chart's sample values.
+    pub sample: bool,
 }
 
 /// `hopf_wheelset_msgs/FoldCurvePoint`.
@@ -107,8 +115,10 @@ macro_rules! chart_struct {
             pub parameters_revision: u32,
             /// Hash of that parameter set.
             pub parameters_hash: u64,
-            /// The Hopf curve.
+            /// The Hopf curve (every accepted continuation point).
             pub hopf_curve: Vec<HopfCurvePoint>,
+            /// Why the Hopf curve ended.
+            pub hopf_curve_end: String,
             /// The fold-of-cycles curve.
             pub fold_curve: Vec<FoldCurvePoint>,
             /// Bautin points.
@@ -150,6 +160,7 @@ impl From<Chart> for StabilityChartResult {
             parameters_revision: c.parameters_revision,
             parameters_hash: c.parameters_hash,
             hopf_curve: c.hopf_curve,
+            hopf_curve_end: c.hopf_curve_end,
             fold_curve: c.fold_curve,
             bautin_points: c.bautin_points,
             fold_curve_ends: c.fold_curve_ends,
@@ -187,7 +198,9 @@ impl Chart {
     ) -> Self {
         Self {
             hopf_curve: c.hopf_curve.iter().map(hopf_point).collect(),
-            fold_curve: c.fold_curve.iter().map(fold_point).collect(),
+            hopf_curve_end: curve_end(&c.hopf_curve_end),
+            // crate::chart continues no fold-of-cycles curve yet (fold_curve_ends says so)
+            fold_curve: vec![],
             bautin_points: c
                 .bautin_points
                 .iter()
@@ -197,7 +210,7 @@ impl Chart {
                     second_lyapunov: b.second_lyapunov,
                 })
                 .collect(),
-            fold_curve_ends: c.fold_curve_ends.clone(),
+            fold_curve_ends: c.fold_curve_ends.iter().map(fold_curve_end).collect(),
             points: c.points.iter().map(ChartPoint::from).collect(),
             complete: c.complete,
             compute_time,
@@ -214,17 +227,27 @@ fn hopf_point(h: &chart::HopfCurvePoint) -> HopfCurvePoint {
         period0: h.period0,
         first_lyapunov: h.first_lyapunov,
         criterion_64: h.criterion_64,
+        sample: h.sample,
     }
 }
 
-fn fold_point(f: &chart::FoldCurvePoint) -> FoldCurvePoint {
-    FoldCurvePoint {
-        parameter_value: f.parameter_value,
-        fold_speed: f.fold_speed,
-        period: f.period,
-        lateral_amplitude: f.lateral_amplitude,
-        lateral_amplitude_m: f.lateral_amplitude_m,
-        yaw_amplitude: f.yaw_amplitude,
+/// `range_end`, `cancelled`, `invalid at VALUE: why` or `lost at VALUE: why`.
+pub fn curve_end(e: &CurveEnd) -> String {
+    match e {
+        CurveEnd::RangeEnd => "range_end".into(),
+        CurveEnd::Cancelled => "cancelled".into(),
+        CurveEnd::Invalid { value, error } => format!("invalid at {value}: {error}"),
+        CurveEnd::Lost { value, error } => format!("lost at {value}: {error}"),
+    }
+}
+
+/// The fold curve's end as the message says it.
+pub fn fold_curve_end(e: &FoldCurveEnd) -> String {
+    match e {
+        FoldCurveEnd::NotComputed => "not_computed: this build continues no fold-of-cycles curve \
+             (the chart holds the Hopf curve and the Bautin points; no nonlinear critical speed \
+             on the subcritical side)"
+            .into(),
     }
 }
 

@@ -3,7 +3,6 @@
 //!
 //! - [`args`]: `--ros-args` and `ROS_DOMAIN_ID` (ros2-client parses neither);
 //! - [`chart_action`]: the action `~/compute_stability_chart` and the latched `~/stability_chart`;
-//! - [`chart_adapter`]: the stability chart until `crate::chart` is in main (temporary);
 //! - [`chart_messages`]: serde mirrors of the chart's messages and action;
 //! - [`duplicate`]: refusing to start beside a node of the same name;
 //! - [`log`]: the node's logger (`/rosout` and stderr);
@@ -21,7 +20,6 @@
 
 pub mod args;
 pub mod chart_action;
-pub mod chart_adapter;
 pub mod chart_messages;
 pub mod duplicate;
 pub mod log;

@@ -2,16 +2,22 @@
 tests/ros_action.rs. Each subcommand is one scenario; it prints ONE JSON object on stdout and exits
 0, or prints the reason on stderr and exits 1. Every wait is bounded (--timeout).
 
-  goal NODE PARAM FROM TO POINTS [--log] [--cancel-after-phase PHASE] [--late-result]
+  goal NODE PARAM FROM TO POINTS [--log] [--cancel-after-phase PHASE [--cancel-after-points N]]
+       [--late-result]
                  one goal through rclpy's ActionClient (what `ros2 action send_goal --feedback`
                  does): feedback collected; with --cancel-after-phase, cancel at the first
-                 feedback of that phase; with --late-result, GetResult only once the goal's
+                 feedback of that phase with points_done >= N; with --late-result, GetResult only once the goal's
                  status is terminal (a second later); the latched ~/stability_chart at the end
   bad NODE       each kind of bad goal (unknown parameter, empty, NaN and infinite range, too many
                  points, log spacing across zero): accepted or not, and the node's /rosout lines
   two NODE PARAM FROM TO POINTS
                  two clients (two rclpy nodes) send a goal each at once: their statuses over
                  time, feedback counts and results
+  cancel_all NODE N
+                 N goals, then (once all are EXECUTING) ONE CancelGoal request with a zero goal
+                 id and stamp (cancel every goal) on the action's cancel service; the response,
+                 each goal's result, then a cancel of the first (ended) goal by its id
+  --no-latched (goal): do not wait for ~/stability_chart (a server that latches nothing)
 NODE is the node's fully qualified name, e.g. /hopf_wheelset.
 """
 import argparse
@@ -56,8 +62,10 @@ def chart_dict(r):
         'parameter': r.parameter, 'from_value': r.from_value, 'to_value': r.to_value,
         'log_spacing': r.log_spacing, 'parameters_revision': r.parameters_revision,
         'complete': r.complete, 'status_text': r.status_text, 'compute_time': r.compute_time,
+        'hopf_curve_end': r.hopf_curve_end,
         'hopf_curve': [{k: num(getattr(h, k)) for k in ('parameter_value', 'critical_speed', 'gamma0',
-                                                         'period0', 'first_lyapunov', 'criterion_64')}
+                                                         'period0', 'first_lyapunov', 'criterion_64',
+                                                         'sample')}
                        for h in r.hopf_curve],
         'fold_curve': [{k: num(getattr(f, k)) for k in ('parameter_value', 'fold_speed', 'period',
                                                          'lateral_amplitude', 'lateral_amplitude_m',
@@ -98,6 +106,7 @@ class Run:
         self.handle = self.result = self.cancel = None
         self.result_future = self.cancel_future = None
         self.cancel_phase = None
+        self.cancel_points = 0
 
     def on_feedback(self, msg):
         f = msg.feedback
@@ -105,7 +114,8 @@ class Run:
                               'points_total': f.points_total, 'phase': f.phase,
                               'has_latest': f.has_latest,
                               'latest': point(f.latest) if f.has_latest else None})
-        if self.cancel_phase and f.phase == self.cancel_phase and self.cancel_future is None:
+        if (self.cancel_phase and f.phase == self.cancel_phase and self.cancel_future is None
+                and f.points_done >= self.cancel_points):
             self.cancel_future = self.handle.cancel_goal_async()
             self.cancel_sent = time.monotonic() - self.t0
 
@@ -161,6 +171,7 @@ def cmd_goal(a):
     t0 = time.monotonic()
     run = Run(node, client, t0)
     run.cancel_phase = a.cancel_after_phase
+    run.cancel_points = a.cancel_after_points
     if not send(ex, run, make_goal(a.param, a.lo, a.hi, a.points, a.log), a.timeout):
         print(json.dumps(run.report()))
         return
@@ -176,7 +187,7 @@ def cmd_goal(a):
         spin_until(ex, lambda: run.cancel_future is not None and run.cancel_future.done(),
                    a.timeout, 'the cancel response')
     out = run.report()
-    if out.get('status') == GoalStatus.STATUS_SUCCEEDED:
+    if out.get('status') == GoalStatus.STATUS_SUCCEEDED and not a.no_latched:
         spin_until(ex, lambda: latched, a.timeout, 'the latched ~/stability_chart')
     out['latched'] = chart_dict(latched[-1]) if latched else None
     print(json.dumps(out))
@@ -247,6 +258,51 @@ def cmd_two(a):
     print(json.dumps({'runs': [r.report() for r in runs]}))
 
 
+def cmd_cancel_all(a):
+    from action_msgs.srv import CancelGoal
+    node = rclpy.create_node(a.name or 'chart_cancel_all_peer')
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    client = ActionClient(node, StabilityChart, a.node + '/compute_stability_chart')
+    if not client.wait_for_server(timeout_sec=a.timeout):
+        fail('the action server did not appear')
+    cancel = node.create_client(CancelGoal, a.node + '/compute_stability_chart/_action/cancel_goal')
+    if not cancel.wait_for_service(timeout_sec=a.timeout):
+        fail('the cancel service did not appear')
+    t0 = time.monotonic()
+    runs = [Run(node, client, t0) for _ in range(a.n)]
+    for r in runs:
+        if not send(ex, r, make_goal('p3', 1000.0, 1e4, 5, True), a.timeout):
+            fail('a goal was rejected')
+    futs = [r.handle.get_result_async() for r in runs]
+
+    def executing():
+        for r in runs:
+            r.record_status()
+        return all(r.status() == GoalStatus.STATUS_EXECUTING for r in runs)
+    spin_until(ex, executing, a.timeout, 'every goal EXECUTING')
+    sent = time.monotonic() - t0
+    resp = cancel.call_async(CancelGoal.Request())  # zero goal id and stamp: every goal
+    spin_until(ex, resp.done, a.timeout, 'the cancel response')
+    c = resp.result()
+
+    def done():
+        for r, f in zip(runs, futs):
+            r.record_status()
+            if f.done() and r.result is None:
+                r.result = f.result()
+                r.result_t = time.monotonic() - t0
+        return all(f.done() for f in futs)
+    spin_until(ex, done, a.timeout, 'every result')
+    again = runs[0].handle.cancel_goal_async()
+    spin_until(ex, again.done, a.timeout, 'the second cancel response')
+    print(json.dumps({'cancel': {'return_code': c.return_code,
+                                 'goals_canceling': len(c.goals_canceling), 'sent_t': sent},
+                      'cancel_ended': {'return_code': again.result().return_code,
+                                       'goals_canceling': len(again.result().goals_canceling)},
+                      'runs': [r.report() for r in runs]}))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--timeout', type=float, default=40.0)
@@ -262,13 +318,18 @@ def main():
         p.add_argument('--log', action='store_true')
         if name == 'goal':
             p.add_argument('--cancel-after-phase', default=None)
+            p.add_argument('--cancel-after-points', type=int, default=0)
             p.add_argument('--late-result', action='store_true')
+            p.add_argument('--no-latched', action='store_true')
+    p = sub.add_parser('cancel_all')
+    p.add_argument('node')
+    p.add_argument('n', type=int)
     p = sub.add_parser('bad')
     p.add_argument('node')
     a = ap.parse_args()
     rclpy.init()
     try:
-        {'goal': cmd_goal, 'bad': cmd_bad, 'two': cmd_two}[a.cmd](a)
+        {'goal': cmd_goal, 'bad': cmd_bad, 'two': cmd_two, 'cancel_all': cmd_cancel_all}[a.cmd](a)
     finally:
         rclpy.try_shutdown()
 
