@@ -25,6 +25,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/FoldCurvePoint.msg"
   "msg/BautinPoint.msg"
   "msg/Chart.msg"
+  "msg/LocatedPoint.msg"
+  "msg/CriticalSpeeds.msg"
+  "msg/HuntingState.msg"
   "srv/GetOrbit.srv"
   "action/StabilityChart.action"
   DEPENDENCIES builtin_interfaces std_msgs action_msgs

@@ -136,12 +136,17 @@ fn feedback_arrives_and_the_result_is_the_chart_also_latched() {
         assert!(rel(f(&p["linear_critical_speed"]), f(&want["critical_speed"])) < 1e-8);
         assert!(rel(f(&h["period0"]), f(&want["period0"])) < 1e-8);
         assert!(rel(f(&h["first_lyapunov"]), f(&want["first_lyapunov"])) < 1e-8);
-        let regime = if v < 311.0145 * h3 {
-            "supercritical"
+        if v < 311.0145 * h3 {
+            assert_eq!(p["regime"], "supercritical", "p3 = {v}");
         } else {
-            "subcritical"
-        };
-        assert_eq!(p["regime"], regime, "p3 = {v}");
+            // subcritical: with a fold where the fold curve crosses the value
+            let want = if p["has_fold"] == Value::Bool(true) {
+                "subcritical_with_fold"
+            } else {
+                "subcritical"
+            };
+            assert_eq!(p["regime"], want, "p3 = {v}: {p}");
+        }
     }
     // the Bautin point is the paper's bound (76), to 1e-7 relative
     let b = arr(&r["bautin_points"]);
@@ -151,12 +156,18 @@ fn feedback_arrives_and_the_result_is_the_chart_also_latched() {
         (f(&b[0]["parameter_value"]) - bound).abs() < 1e-7 * bound,
         "{b:?}"
     );
-    // no fold curve yet, and the result says why
-    assert!(arr(&r["fold_curve"]).is_empty());
-    assert!(arr(&r["fold_curve_ends"])[0]
-        .as_str()
-        .unwrap()
-        .starts_with("not_computed"));
+    // the fold phase ran and says how its curve ended, or why there is none
+    let ends = arr(&r["fold_curve_ends"]);
+    assert!(!ends.is_empty());
+    for e in ends {
+        let e = e.as_str().unwrap();
+        assert!(
+            ["ended: ", "no_subcritical_sample: ", "no_fold: ", "failed: "]
+                .iter()
+                .any(|k| e.starts_with(k)),
+            "{e}"
+        );
+    }
     // the latched topic carries the same chart
     assert_eq!(got["latched"], *r);
 }
@@ -340,4 +351,122 @@ fn a_late_get_result_gets_the_kept_result() {
         .map(|s| f(&s["t"]))
         .expect("the status topic showed SUCCEEDED");
     assert!(f(&got["result_t"]) > ended + 0.9, "{got}");
+}
+
+/// `-r`-free node on `params/flange_worn.yaml`: the chart over p3 across the bound (76) has
+/// the fold-of-cycles curve, and each subcritical row its fold (speed, period, amplitudes,
+/// flange penetration, multipliers) and the bistable range; the rows' folds agree with the fold
+/// located one-parameter-wise at that p3 (`hopf-wheelset critical-speeds`: the flanged branch,
+/// a different method on a differently graded mesh) within 1e-6 relative (the two differ by a
+/// few 1e-8 at these meshes, inside the fold's discretisation error 6e-7:
+/// docs/decisions/fold-curve.md).
+#[test]
+fn a_flanged_chart_carries_the_fold_curve_and_each_rows_fold() {
+    if !ready("action_flanged") {
+        return;
+    }
+    let file = root().join("params/flange_worn.yaml");
+    let mut cmd = Command::new(BIN);
+    cmd.args(["node", "--ros-args", "--params-file", file.to_str().unwrap()]);
+    let node = NodeProc::spawn(cmd, 66);
+    node.wait_log("compute_stability_chart");
+    let got = chart_peer(
+        &node,
+        &["goal", "/hopf_wheelset", "p3", "1000", "5e6", "8", "--log"],
+    );
+    assert_eq!(u(&got["status"]), SUCCEEDED, "{got}");
+    let r = &got["result"];
+    assert_eq!(r["complete"], Value::Bool(true), "{r}");
+    // fold-phase feedback came
+    assert!(
+        arr(&got["feedback"]).iter().any(|f| f["phase"] == "fold_curve"),
+        "{}",
+        got["feedback"]
+    );
+    assert!(!arr(&r["fold_curve"]).is_empty());
+    let ends = arr(&r["fold_curve_ends"]);
+    assert_eq!(ends.len(), 2, "{ends:?}");
+    assert!(
+        ends.iter().all(|e| e.as_str().unwrap().starts_with("ended: ")),
+        "{ends:?}"
+    );
+    let rows = arr(&r["points"]);
+    assert_eq!(rows[0]["regime"], "supercritical");
+    for row in &rows[1..] {
+        assert_eq!(row["regime"], "subcritical_with_fold", "{row}");
+        assert_eq!(row["has_fold"], Value::Bool(true));
+        let fold = f(&row["fold_speed_mps"]);
+        let v0 = f(&row["linear_critical_speed"]);
+        assert_eq!(f(&row["nonlinear_critical_speed"]), fold);
+        assert_eq!(f(&row["bistable_from_mps"]), fold);
+        assert_eq!(f(&row["bistable_to_mps"]), v0);
+        assert!(fold < v0 && f(&row["fold_period_s"]) > 0.0, "{row}");
+        // the fold orbit runs in the flange (clearance 9.1 mm)
+        assert!(f(&row["fold_lateral_amplitude_m"]) > 0.0091, "{row}");
+        assert!(f(&row["fold_flange_penetration_m"]) > 0.0, "{row}");
+        assert!(f(&row["fold_yaw_amplitude_rad"]) > 0.0, "{row}");
+        // a fold of cycles: two multipliers at +1 (the trivial one and the one crossing)
+        let near1 = arr(&row["fold_multipliers"])
+            .iter()
+            .filter(|m| (f(&m[0]) - 1.0).hypot(f(&m[1])) < 1e-3)
+            .count();
+        assert_eq!(near1, 2, "{row}");
+    }
+    for k in [3, 7] {
+        let row = &rows[k];
+        let v = f(&row["parameter_value"]);
+        let one = cli_args(&[
+            "critical-speeds",
+            "--json",
+            "--params",
+            file.to_str().unwrap(),
+            "-p",
+            &format!("p3={v}"),
+        ]);
+        let located = f(&one["critical_speeds"]["nonlinear"]);
+        let fold = f(&row["fold_speed_mps"]);
+        assert!(
+            (fold - located).abs() < 1e-6 * located,
+            "p3 = {v}: chart {fold} vs located {located} m/s"
+        );
+    }
+    assert_eq!(got["latched"], *r);
+}
+
+/// The action's names go through the node's remapping resolver: with `-r
+/// ~/compute_stability_chart:=/rig/chart -r ~/stability_chart:=/rig/chart_latched` rclpy's
+/// ActionClient reaches the action (its `_action/*` services and topics) under the new name and
+/// the chart is latched on the new topic; the start-up log names both.
+#[test]
+fn a_remapped_action_is_served_under_its_new_name() {
+    if !ready("action_remapped") {
+        return;
+    }
+    let node = NodeProc::start(
+        67,
+        &[
+            "-r",
+            "~/compute_stability_chart:=/rig/chart",
+            "-r",
+            "~/stability_chart:=/rig/chart_latched",
+        ],
+    );
+    node.wait_log("action /rig/chart, latching /rig/chart_latched");
+    let got = chart_peer(
+        &node,
+        &[
+            "--action",
+            "/rig/chart",
+            "--latched-topic",
+            "/rig/chart_latched",
+            "goal",
+            "/hopf_wheelset",
+            "p3",
+            "1000",
+            "1e4",
+            "2",
+        ],
+    );
+    assert_eq!(u(&got["status"]), SUCCEEDED, "{got}");
+    assert_eq!(got["latched"], got["result"]);
 }

@@ -7,3 +7,5 @@ float64 period                    # period of the orbit at the fold (s)
 float64 lateral_amplitude         # max|z| of that orbit (dimensionless, z = y/b)
 float64 lateral_amplitude_m       # max|y| = b max|z| (m)
 float64 yaw_amplitude             # max|theta| (rad)
+float64 flange_penetration_m      # max(max|y| - flange clearance, 0) of that orbit (m); 0 without a flange
+Complex[4] multipliers            # its four Floquet multipliers (dimensionless), the trivial one (= 1) first; two are about 1 at a fold

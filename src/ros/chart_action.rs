@@ -189,6 +189,8 @@ struct Work {
     id: GoalId,
     goal: StabilityChartGoal,
     params: crate::model::WheelsetParams,
+    /// Both curves, the fold curve with the parameter set's continuation settings (as the CLI).
+    settings: chart::ChartSettings,
     pid: ParamsId,
     cancel: Arc<AtomicBool>,
 }
@@ -231,7 +233,7 @@ fn worker(rx: std::sync::mpsc::Receiver<Work>, tx: mpsc::UnboundedSender<Event>,
         };
         let cancelled = || w.cancel.load(Ordering::SeqCst);
         let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            chart::compute_chart(&w.params, &req, &mut progress, &cancelled)
+            chart::compute_chart_with(&w.params, &req, &w.settings, &mut progress, &cancelled)
         }));
         let secs = t.elapsed().as_secs_f64();
         let (status, msg) = match run {
@@ -245,10 +247,11 @@ fn worker(rx: std::sync::mpsc::Receiver<Work>, tx: mpsc::UnboundedSender<Event>,
                     (
                         GoalStatusEnum::Canceled,
                         format!(
-                            "cancelled after {secs:.3} s: partial chart ({} of {} chart points, {} Hopf-curve points)",
+                            "cancelled after {secs:.3} s: partial chart ({} of {} chart points, {} Hopf-curve points, {} fold-curve points)",
                             c.points.len(),
                             req.points,
-                            c.hopf_curve.len()
+                            c.hopf_curve.len(),
+                            c.fold_curve.len()
                         ),
                     )
                 };
@@ -406,6 +409,7 @@ impl Protocol {
             id: req.goal_id,
             goal: g,
             params,
+            settings: chart::ChartSettings::from_branch(&job.config.branch),
             pid,
             cancel,
         };

@@ -3,8 +3,8 @@
 //! `StabilityChart` (goal, result, feedback), field for field and in the same order (CDR is
 //! positional; `tests/msg_layout.rs` checks each against its file). SI units (REP-103).
 
-use super::messages::{Header, ParamsId};
-use crate::chart::{self, CurveEnd, FoldCurveEnd, Regime};
+use super::messages::{cx, Complex, Header, ParamsId};
+use crate::chart::{self, CurveEnd, Regime};
 use ros2_client::Message;
 use serde::{Deserialize, Serialize};
 
@@ -16,17 +16,36 @@ pub struct ChartPoint {
     pub parameter_value: f64,
     /// V0 (m/s).
     pub linear_critical_speed: f64,
-    /// The fold of cycles below V0 (m/s); NaN: none there.
+    /// The lowest speed with a stable hunting orbit (m/s); NaN: not known.
     pub nonlinear_critical_speed: f64,
     /// l1 (dimensionless).
     pub first_lyapunov: f64,
     /// `supercritical`, `subcritical_with_fold`, `subcritical` or `degenerate`.
     pub regime: String,
+    /// Whether the fold curve crosses this value (the `fold_*` fields).
+    pub has_fold: bool,
+    /// Speed of the fold of cycles here (m/s); NaN: none.
+    pub fold_speed_mps: f64,
+    /// Period of the orbit at the fold (s); NaN: none.
+    pub fold_period_s: f64,
+    /// Its max|y| (m); NaN: none.
+    pub fold_lateral_amplitude_m: f64,
+    /// Its max|θ| (rad); NaN: none.
+    pub fold_yaw_amplitude_rad: f64,
+    /// Its flange penetration (m); NaN: none.
+    pub fold_flange_penetration_m: f64,
+    /// Its Floquet multipliers (dimensionless); zeros: none.
+    pub fold_multipliers: [Complex; 4],
+    /// Bistable range, from (m/s); NaN: none.
+    pub bistable_from_mps: f64,
+    /// Bistable range, to (m/s); NaN: none.
+    pub bistable_to_mps: f64,
 }
 impl Message for ChartPoint {}
 
 impl From<&chart::ChartPoint> for ChartPoint {
     fn from(p: &chart::ChartPoint) -> Self {
+        let fold = |get: fn(&chart::FoldCurvePoint) -> f64| p.fold.as_ref().map_or(f64::NAN, get);
         Self {
             parameter_value: p.parameter_value,
             linear_critical_speed: p.linear_critical_speed,
@@ -39,6 +58,18 @@ impl From<&chart::ChartPoint> for ChartPoint {
                 Regime::Degenerate => "degenerate",
             }
             .to_string(),
+            has_fold: p.fold.is_some(),
+            fold_speed_mps: fold(|f| f.speed),
+            fold_period_s: fold(|f| f.period),
+            fold_lateral_amplitude_m: fold(|f| f.lateral_amplitude_m),
+            fold_yaw_amplitude_rad: fold(|f| f.yaw_amplitude),
+            fold_flange_penetration_m: fold(|f| f.flange_penetration_m),
+            fold_multipliers: p
+                .fold
+                .as_ref()
+                .map_or_else(Default::default, |f| f.multipliers.map(cx)),
+            bistable_from_mps: p.bistable_range.map_or(f64::NAN, |r| r[0]),
+            bistable_to_mps: p.bistable_range.map_or(f64::NAN, |r| r[1]),
         }
     }
 }
@@ -79,6 +110,25 @@ pub struct FoldCurvePoint {
     pub lateral_amplitude_m: f64,
     /// max|θ| (rad).
     pub yaw_amplitude: f64,
+    /// Flange penetration (m).
+    pub flange_penetration_m: f64,
+    /// Floquet multipliers (dimensionless).
+    pub multipliers: [Complex; 4],
+}
+
+impl From<&chart::FoldCurvePoint> for FoldCurvePoint {
+    fn from(f: &chart::FoldCurvePoint) -> Self {
+        Self {
+            parameter_value: f.parameter_value,
+            fold_speed: f.speed,
+            period: f.period,
+            lateral_amplitude: f.lateral_amplitude,
+            lateral_amplitude_m: f.lateral_amplitude_m,
+            yaw_amplitude: f.yaw_amplitude,
+            flange_penetration_m: f.flange_penetration_m,
+            multipliers: f.multipliers.map(cx),
+        }
+    }
 }
 
 /// `hopf_wheelset_msgs/BautinPoint`.
@@ -199,8 +249,7 @@ impl Chart {
         Self {
             hopf_curve: c.hopf_curve.iter().map(hopf_point).collect(),
             hopf_curve_end: curve_end(&c.hopf_curve_end),
-            // crate::chart continues no fold-of-cycles curve yet (fold_curve_ends says so)
-            fold_curve: vec![],
+            fold_curve: c.fold_curve.iter().map(FoldCurvePoint::from).collect(),
             bautin_points: c
                 .bautin_points
                 .iter()
@@ -210,7 +259,7 @@ impl Chart {
                     second_lyapunov: b.second_lyapunov,
                 })
                 .collect(),
-            fold_curve_ends: c.fold_curve_ends.iter().map(fold_curve_end).collect(),
+            fold_curve_ends: c.fold_curve_ends.iter().map(ToString::to_string).collect(),
             points: c.points.iter().map(ChartPoint::from).collect(),
             complete: c.complete,
             compute_time,
@@ -238,16 +287,6 @@ pub fn curve_end(e: &CurveEnd) -> String {
         CurveEnd::Cancelled => "cancelled".into(),
         CurveEnd::Invalid { value, error } => format!("invalid at {value}: {error}"),
         CurveEnd::Lost { value, error } => format!("lost at {value}: {error}"),
-    }
-}
-
-/// The fold curve's end as the message says it.
-pub fn fold_curve_end(e: &FoldCurveEnd) -> String {
-    match e {
-        FoldCurveEnd::NotComputed => "not_computed: this build continues no fold-of-cycles curve \
-             (the chart holds the Hopf curve and the Bautin points; no nonlinear critical speed \
-             on the subcritical side)"
-            .into(),
     }
 }
 

@@ -134,11 +134,17 @@ pub struct ParamsId {
     pub hash: u64,
 }
 
-/// FNV-1a 64 over the IEEE-754 bits of every parameter value, in [`PARAMS`] order: equal sets
-/// give equal hashes on every machine.
+/// The parameters of the computation, in [`PARAMS`] order (not the node's monitor settings,
+/// [`crate::config::Group::Monitor`]).
+pub fn computation_params() -> impl Iterator<Item = &'static crate::config::ParamSpec> {
+    PARAMS.iter().filter(|p| p.group.computation())
+}
+
+/// FNV-1a 64 over the IEEE-754 bits of every parameter value of the computation, in [`PARAMS`]
+/// order: equal sets give equal hashes on every machine.
 pub fn parameters_hash(config: &Config) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for p in PARAMS {
+    for p in PARAMS.iter().filter(|p| p.group.computation()) {
         let v = config.get(p.name).unwrap_or(f64::NAN);
         for b in v.to_bits().to_le_bytes() {
             h ^= u64::from(b);
@@ -243,9 +249,8 @@ impl HopfPoint {
             header,
             parameters_revision: id.revision,
             parameters_hash: id.hash,
-            parameter_names: PARAMS.iter().map(|p| p.name.to_string()).collect(),
-            parameter_values: PARAMS
-                .iter()
+            parameter_names: computation_params().map(|p| p.name.to_string()).collect(),
+            parameter_values: computation_params()
                 .map(|p| config.get(p.name).unwrap_or(f64::NAN))
                 .collect(),
             gamma0: h.gamma0,
@@ -452,7 +457,8 @@ pub struct ContinuationPoint {
 }
 impl Message for ContinuationPoint {}
 
-fn cx(z: num_complex::Complex64) -> Complex {
+/// A complex number as the message carries it.
+pub fn cx(z: num_complex::Complex64) -> Complex {
     Complex { re: z.re, im: z.im }
 }
 
@@ -682,6 +688,10 @@ pub struct Orbit {
     pub residual: f64,
     /// z, dz/dt, theta, dtheta/dt over one period, t from 0
     pub samples: Vec<Sample>,
+    /// max|y| = b max|z| (m); NaN until [`Orbit::with_si`]
+    pub lateral_amplitude_m: f64,
+    /// max(max|y| - flange_clearance, 0) (m); 0 without a flange; NaN until [`Orbit::with_si`]
+    pub flange_penetration_m: f64,
 }
 impl Message for Orbit {}
 
@@ -689,7 +699,48 @@ impl From<&orbit::Orbit> for Orbit {
     fn from(o: &orbit::Orbit) -> Self {
         from_summary!(Self, &o.orbit, {
             samples: o.samples.iter().map(Sample::from).collect(),
+            lateral_amplitude_m: f64::NAN,
+            flange_penetration_m: f64::NAN,
         })
+    }
+}
+
+impl Orbit {
+    /// The orbit with its SI amplitude (m) and flange penetration (m, 0 without a flange) for
+    /// the wheelset `p`.
+    pub fn with_si(mut self, p: &crate::model::WheelsetParams) -> Self {
+        self.lateral_amplitude_m = self.lateral_amplitude * p.semi_gauge;
+        self.flange_penetration_m = if p.flange_stiffness > 0.0 {
+            (self.lateral_amplitude_m - p.flange_clearance).max(0.0)
+        } else {
+            0.0
+        };
+        self
+    }
+
+    /// The message for an orbit of the flanged branch (`iterations`: of its corrector; samples
+    /// added by the caller).
+    pub fn from_flange(o: &crate::flange_branch::FlangePoint) -> Self {
+        Self {
+            speed: o.speed,
+            gamma: o.gamma,
+            gamma_ratio: o.gamma_ratio,
+            epsilon: f64::NAN,
+            period: o.period,
+            lateral_amplitude: o.lateral_amplitude,
+            lateral_velocity_amplitude: o.lateral_velocity_amplitude,
+            yaw_amplitude: o.yaw_amplitude,
+            yaw_rate_amplitude: o.yaw_rate_amplitude,
+            floquet_multiplier: cx(o.floquet_multiplier),
+            multipliers: o.multipliers.map(cx),
+            stable: o.stable,
+            initial_state: o.initial_state,
+            iterations: u32::try_from(o.iterations).unwrap_or(u32::MAX),
+            residual: o.residual,
+            samples: Vec::new(),
+            lateral_amplitude_m: o.lateral_amplitude_m,
+            flange_penetration_m: o.flange_penetration_m,
+        }
     }
 }
 
@@ -708,6 +759,9 @@ pub struct GetOrbitResponse {
     /// newest accepted parameter revision; > `parameters_revision`: its branch is still being
     /// computed and this answer is from the older set (`message` says so)
     pub latest_revision: u32,
+    /// the branch that answered: [`GetOrbitResponse::CONTINUED`] (no flange) or
+    /// [`GetOrbitResponse::FLANGED`] (flange_stiffness > 0)
+    pub source: String,
 }
 impl Message for GetOrbitResponse {}
 
@@ -720,8 +774,14 @@ impl GetOrbitResponse {
             parameters_revision: revision,
             orbits: Vec::new(),
             latest_revision: revision,
+            source: String::new(),
         }
     }
+
+    /// `source` of an answer from the continued branch (no flange).
+    pub const CONTINUED: &'static str = "continued_branch";
+    /// `source` of an answer from the flanged branch.
+    pub const FLANGED: &'static str = "flanged_branch";
 }
 
 #[cfg(test)]
@@ -737,7 +797,12 @@ mod tests {
             b = a;
             let v = b.get(p.name).unwrap();
             b.set(p.name, v + 1.0).unwrap();
-            assert_ne!(parameters_hash(&a), parameters_hash(&b), "{}", p.name);
+            if p.group.computation() {
+                assert_ne!(parameters_hash(&a), parameters_hash(&b), "{}", p.name);
+            } else {
+                // the monitor's settings are not part of the computation
+                assert_eq!(parameters_hash(&a), parameters_hash(&b), "{}", p.name);
+            }
         }
     }
 

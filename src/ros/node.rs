@@ -147,6 +147,7 @@ async fn run(
     let names = ros.resolver();
     let endpoints = create_endpoints(&mut node, &names)?;
     let chart = super::chart_action::create(&mut node, &names, &reply_qos(), &latched_qos())?;
+    let monitor = super::monitor::create(&mut node, &names)?;
     let param_servers = param_services::create(&mut node, &names, service_qos(), reply_qos())?;
     let node = Arc::new(node);
     let warn = log.clone();
@@ -163,7 +164,23 @@ async fn run(
         endpoints.names,
         chart.names
     ));
-    spawn_computation(endpoints, jobs, &bridge, &log);
+    let m = &monitor.names;
+    log.info(&format!(
+        "monitoring: forward speed from {} and {}, publishing {} and {}",
+        m.forward_speed, m.odom, m.hunting_state, m.diagnostics
+    ));
+    let current = spawn_computation(endpoints, jobs, &bridge, &log);
+    let status_name = node
+        .fully_qualified_name()
+        .trim_start_matches('/')
+        .to_string();
+    super::monitor::spawn(
+        monitor,
+        current,
+        Arc::clone(&bridge),
+        log.clone(),
+        status_name,
+    );
     super::chart_action::spawn(chart, Arc::clone(&bridge), log.clone())?;
     let refused =
         wait_until_stopped(&ctx, &node.fully_qualified_name(), allow_duplicate, &log).await;
@@ -246,6 +263,7 @@ fn create_endpoints(node: &mut Node, names: &Resolver) -> Result<Endpoints, Stri
         branch: publisher!("~/branch", "Branch", latched_qos()),
         time_series: publisher!("~/time_series", "TimeSeries", latched_qos()),
         continued: publisher!("~/continued_branch", "ContinuedBranch", latched_qos()),
+        critical: publisher!("~/critical_speeds", "CriticalSpeeds", latched_qos()),
     };
     let points: Publisher<BranchPoint> = publisher!("~/branch_point", "BranchPoint", stream_qos());
     let service_name = names
@@ -266,6 +284,7 @@ fn create_endpoints(node: &mut Node, names: &Resolver) -> Result<Endpoints, Stri
         "~/branch_point",
         "~/time_series",
         "~/continued_branch",
+        "~/critical_speeds",
     ]
     .map(|t| names.topic(t).unwrap_or_default());
     Ok(Endpoints {
@@ -276,13 +295,14 @@ fn create_endpoints(node: &mut Node, names: &Resolver) -> Result<Endpoints, Stri
     })
 }
 
-/// Starts the computation worker, the pacing of `~/branch_point` and the `~/get_orbit` server.
+/// Starts the computation worker, the pacing of `~/branch_point` and the `~/get_orbit` server;
+/// returns the last finished computation they share (the monitor reads it too).
 fn spawn_computation(
     endpoints: Endpoints,
     jobs: tokio::sync::watch::Receiver<params::Job>,
     bridge: &Arc<Bridge>,
     log: &Log,
-) {
+) -> Shared {
     let current: Shared = Arc::new(RwLock::new(None));
     let (point_tx, point_rx) = mpsc::unbounded_channel();
     tokio::spawn(results::pace_points(
@@ -302,9 +322,10 @@ fn spawn_computation(
         Arc::clone(bridge),
         endpoints.results,
         point_tx,
-        current,
+        Arc::clone(&current),
         log.clone(),
     ));
+    current
 }
 
 /// Waits for SIGINT/SIGTERM (`None`), or for a namesake on the graph found within
@@ -365,6 +386,18 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
     let Some(c) = c else {
         return GetOrbitResponse::failure(0, "no branch has been computed yet");
     };
+    if super::critical::flanged(&c.job.config) {
+        let k = c.critical.as_deref();
+        return super::critical::answer(k, &c.job.config, c.job.revision, req, samples_that_fit);
+    }
+    let mut resp = answer_continued(c, req);
+    // a refusal too says which branch refused
+    resp.source = GetOrbitResponse::CONTINUED.into();
+    resp
+}
+
+/// [`answer`] from the continued branch (no flange).
+fn answer_continued(c: &Current, req: &GetOrbitRequest) -> GetOrbitResponse {
     let rev = c.job.revision;
     let branch = match &c.continued {
         Ok(b) => b,
@@ -426,8 +459,12 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
                     .join("; ")
             ),
             parameters_revision: rev,
-            orbits: orbits.iter().map(messages::Orbit::from).collect(),
+            orbits: orbits
+                .iter()
+                .map(|o| messages::Orbit::from(o).with_si(&cfg.wheelset))
+                .collect(),
             latest_revision: rev,
+            source: GetOrbitResponse::CONTINUED.into(),
         },
     }
 }
@@ -436,7 +473,7 @@ pub fn answer(c: Option<&Current>, req: &GetOrbitRequest) -> GetOrbitResponse {
 /// [`super::replies::MAX_SERVICE_REPLY_BYTES`] (a sample is 40 bytes of CDR, an orbit's other
 /// fields about 250, the message and the rest of the response under 2 kB), and within
 /// [`crate::config::limits::MAX_SAMPLES`].
-fn samples_that_fit(orbits: usize) -> usize {
+pub fn samples_that_fit(orbits: usize) -> usize {
     use super::replies::MAX_SERVICE_REPLY_BYTES;
     let k = orbits.max(1);
     let n = (MAX_SERVICE_REPLY_BYTES.saturating_sub(2048 + 256 * k) / (40 * k))
@@ -586,6 +623,7 @@ mod tests {
                 config: cfg,
             },
             continued: Ok(b),
+            critical: None,
         };
         let req = GetOrbitRequest {
             speed: 5.0,
@@ -619,7 +657,7 @@ mod tests {
         );
         assert_eq!(once.orbits.len(), direct.len());
         for (a, b) in once.orbits.iter().zip(&direct) {
-            assert_eq!(*a, messages::Orbit::from(b));
+            assert_eq!(*a, messages::Orbit::from(b).with_si(&cfg.wheelset));
         }
         // a request within the cap is served as asked
         let r = answer(

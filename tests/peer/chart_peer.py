@@ -52,9 +52,27 @@ def num(x):
     return None if isinstance(x, float) and not math.isfinite(x) else x
 
 
+def cplx(zs):
+    return [[z.re, z.im] for z in zs]
+
+
 def point(p):
-    return {k: num(getattr(p, k)) for k in ('parameter_value', 'linear_critical_speed',
-                                            'nonlinear_critical_speed', 'first_lyapunov', 'regime')}
+    out = {k: num(getattr(p, k)) for k in ('parameter_value', 'linear_critical_speed',
+                                           'nonlinear_critical_speed', 'first_lyapunov', 'regime',
+                                           'has_fold', 'fold_speed_mps', 'fold_period_s',
+                                           'fold_lateral_amplitude_m', 'fold_yaw_amplitude_rad',
+                                           'fold_flange_penetration_m', 'bistable_from_mps',
+                                           'bistable_to_mps')}
+    out['fold_multipliers'] = cplx(p.fold_multipliers)
+    return out
+
+
+def fold_point(f):
+    out = {k: num(getattr(f, k)) for k in ('parameter_value', 'fold_speed', 'period',
+                                           'lateral_amplitude', 'lateral_amplitude_m',
+                                           'yaw_amplitude', 'flange_penetration_m')}
+    out['multipliers'] = cplx(f.multipliers)
+    return out
 
 
 def chart_dict(r):
@@ -67,10 +85,7 @@ def chart_dict(r):
                                                          'period0', 'first_lyapunov', 'criterion_64',
                                                          'sample')}
                        for h in r.hopf_curve],
-        'fold_curve': [{k: num(getattr(f, k)) for k in ('parameter_value', 'fold_speed', 'period',
-                                                         'lateral_amplitude', 'lateral_amplitude_m',
-                                                         'yaw_amplitude')}
-                       for f in r.fold_curve],
+        'fold_curve': [fold_point(f) for f in r.fold_curve],
         'bautin_points': [{k: num(getattr(b, k)) for k in ('parameter_value', 'critical_speed',
                                                             'second_lyapunov')}
                           for b in r.bautin_points],
@@ -163,11 +178,12 @@ def cmd_goal(a):
     node = rclpy.create_node(a.name or 'chart_goal_peer')
     ex = SingleThreadedExecutor()
     ex.add_node(node)
-    client = ActionClient(node, StabilityChart, a.node + '/compute_stability_chart')
+    client = ActionClient(node, StabilityChart, a.action or a.node + '/compute_stability_chart')
     if not client.wait_for_server(timeout_sec=a.timeout):
         fail('the action server did not appear')
     latched = []
-    node.create_subscription(Chart, a.node + '/stability_chart', latched.append, LATCHED)
+    node.create_subscription(Chart, a.latched_topic or a.node + '/stability_chart', latched.append,
+                             LATCHED)
     t0 = time.monotonic()
     run = Run(node, client, t0)
     run.cancel_phase = a.cancel_after_phase
@@ -307,6 +323,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--timeout', type=float, default=40.0)
     ap.add_argument('--name', default=None)
+    ap.add_argument('--action', default=None, help='goal: the action name (default NODE/compute_stability_chart)')
+    ap.add_argument('--latched-topic', default=None, help='goal: the latched topic (default NODE/stability_chart)')
     sub = ap.add_subparsers(dest='cmd', required=True)
     for name in ('goal', 'two'):
         p = sub.add_parser(name)
