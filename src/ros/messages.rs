@@ -457,7 +457,8 @@ pub struct ContinuationPoint {
 }
 impl Message for ContinuationPoint {}
 
-fn cx(z: num_complex::Complex64) -> Complex {
+/// A complex number as the message carries it.
+pub fn cx(z: num_complex::Complex64) -> Complex {
     Complex { re: z.re, im: z.im }
 }
 

@@ -2,6 +2,8 @@
 //! ROS 2 graph. Everything ROS lives here; the core never depends on it.
 //!
 //! - [`args`]: `--ros-args` and `ROS_DOMAIN_ID` (ros2-client parses neither);
+//! - [`chart_action`]: the action `~/compute_stability_chart` and the latched `~/stability_chart`;
+//! - [`chart_messages`]: serde mirrors of the chart's messages and action;
 //! - [`duplicate`]: refusing to start beside a node of the same name;
 //! - [`log`]: the node's logger (`/rosout` and stderr);
 //! - [`messages`]: serde mirrors of `msg/` (`hopf_wheelset_msgs`);
@@ -23,6 +25,8 @@
 //! - [`diagnostics`]: the node's status on `/diagnostics`.
 
 pub mod args;
+pub mod chart_action;
+pub mod chart_messages;
 pub mod critical;
 pub mod diagnostics;
 pub mod duplicate;

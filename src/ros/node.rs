@@ -146,6 +146,7 @@ async fn run(
     // every topic, service and action name of the node is made by this resolver (remapping)
     let names = ros.resolver();
     let endpoints = create_endpoints(&mut node, &names)?;
+    let chart = super::chart_action::create(&mut node, &names, &reply_qos(), &latched_qos())?;
     let monitor = super::monitor::create(&mut node, &names)?;
     let param_servers = param_services::create(&mut node, &names, service_qos(), reply_qos())?;
     let node = Arc::new(node);
@@ -158,9 +159,10 @@ async fn run(
         &Drain(log.clone()),
     );
     log.info(&format!(
-        "node {} on ROS_DOMAIN_ID {domain}: {}",
+        "node {} on ROS_DOMAIN_ID {domain}: {}; {}",
         node.fully_qualified_name(),
-        endpoints.names
+        endpoints.names,
+        chart.names
     ));
     let m = &monitor.names;
     log.info(&format!(
@@ -175,6 +177,7 @@ async fn run(
     let (mon, diagnostics) =
         super::monitor::spawn(monitor, current, Arc::clone(&bridge), log.clone());
     tokio::spawn(super::diagnostics::run(mon, diagnostics, status_name));
+    super::chart_action::spawn(chart, Arc::clone(&bridge), log.clone())?;
     let refused =
         wait_until_stopped(&ctx, &node.fully_qualified_name(), allow_duplicate, &log).await;
     match &refused {
