@@ -312,3 +312,87 @@ fn a_bad_remap_rule_stops_the_node_naming_the_rule_and_the_reason() {
     }
 }
 
+/// The RIHS01 hash the node computes for `ty` (`pkg/msg/Type`, `pkg/srv/Service`).
+fn rihs01(ty: &str) -> String {
+    hopf_wheelset::ros::type_hash::rihs01(ty).unwrap()
+}
+
+#[test]
+fn every_endpoint_announces_its_type_hash_as_rmw_fastrtps_does() {
+    if !ready("every_endpoint_announces_its_type_hash") {
+        return;
+    }
+    let node = NodeProc::start(122, &[]);
+    node.wait_log("parameter revision 0: continued branch");
+    let topics = [
+        (
+            "/hopf_wheelset/hopf_point",
+            "hopf_wheelset_msgs/msg/HopfPoint",
+        ),
+        ("/hopf_wheelset/branch", "hopf_wheelset_msgs/msg/Branch"),
+        (
+            "/hopf_wheelset/branch_point",
+            "hopf_wheelset_msgs/msg/BranchPoint",
+        ),
+        (
+            "/hopf_wheelset/time_series",
+            "hopf_wheelset_msgs/msg/TimeSeries",
+        ),
+        (
+            "/hopf_wheelset/continued_branch",
+            "hopf_wheelset_msgs/msg/ContinuedBranch",
+        ),
+        ("/parameter_events", "rcl_interfaces/msg/ParameterEvent"),
+        ("/rosout", "rcl_interfaces/msg/Log"),
+    ];
+    let services = [
+        (
+            "/hopf_wheelset/get_orbit",
+            "hopf_wheelset_msgs/srv/GetOrbit",
+        ),
+        (
+            "/hopf_wheelset/get_parameters",
+            "rcl_interfaces/srv/GetParameters",
+        ),
+        (
+            "/hopf_wheelset/set_parameters_atomically",
+            "rcl_interfaces/srv/SetParametersAtomically",
+        ),
+    ];
+    let mut args = vec!["endpoints", "/hopf_wheelset"];
+    for (t, _) in &topics {
+        args.extend(["--pub", t]);
+    }
+    for (s, _) in &services {
+        args.extend(["--srv", s]);
+    }
+    let got = graph_peer(122, &args).unwrap_or_else(|e| panic!("{e}\nnode log:\n{}", node.log()));
+    let ours = |list: &Value| -> Vec<Value> {
+        list.as_array()
+            .unwrap()
+            .iter()
+            .filter(|i| {
+                i["node_name"] == "hopf_wheelset" || i["node_name"] == "_NODE_NAME_UNKNOWN_"
+            })
+            .cloned()
+            .collect()
+    };
+    // `ros2 topic info -v`: "Topic type hash: RIHS01_…", not INVALID
+    for (t, ty) in topics {
+        let pubs = ours(&got["topics"][t]["publishers"]);
+        assert_eq!(pubs.len(), 1, "{t}: {}", got["topics"][t]);
+        assert_eq!(pubs[0]["node_name"], "hopf_wheelset", "{t}: {}", pubs[0]);
+        assert_eq!(pubs[0]["topic_type"], ty, "{t}");
+        assert_eq!(pubs[0]["topic_type_hash"], rihs01(ty), "{t}: {}", pubs[0]);
+    }
+    // a service's request reader and reply writer carry the service type's hash
+    for (s, ty) in services {
+        let e = &got["service_endpoints"][s];
+        let (readers, writers) = (ours(&e["request_readers"]), ours(&e["reply_writers"]));
+        assert_eq!((readers.len(), writers.len()), (1, 1), "{s}: {e}");
+        for i in readers.iter().chain(&writers) {
+            assert_eq!(i["topic_type_hash"], rihs01(ty), "{s}: {i}");
+        }
+    }
+}
+

@@ -125,7 +125,11 @@ async fn run(
     warnings: Vec<String>,
     allow_duplicate: bool,
 ) -> Result<(), String> {
-    let ctx = Context::with_options(ContextOptions::new().domain_id(domain))
+    // every endpoint announces its RIHS01 type hash (ros2-client patch 1)
+    let options = ContextOptions::new()
+        .domain_id(domain)
+        .type_hashes(super::type_hash::announcer());
+    let ctx = Context::with_options(options)
         .map_err(|e| format!("cannot create the DDS participant: {e:?}"))?;
     super::watchdog::start(
         ctx.domain_participant().background_threads_probe(),

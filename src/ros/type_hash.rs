@@ -383,6 +383,22 @@ pub fn rihs01(type_name: &str) -> Result<String, String> {
     Ok(hex)
 }
 
+/// What the node's ros2-client context announces for every endpoint it creates
+/// (`ContextOptions::type_hashes`, vendored ros2-client patch 1): the [`rihs01`] hash of the
+/// endpoint's interface type (`pkg/msg/Type`, or for both endpoints of a service
+/// `pkg/srv/Service`), computed once per type; `None` (no hash announced) for a type this
+/// module does not know.
+pub fn announcer() -> ros2_client::dds::TypeHashes {
+    let known: std::sync::Mutex<BTreeMap<String, Option<String>>> = Default::default();
+    std::sync::Arc::new(move |interface: &str| {
+        let mut known = known.lock().unwrap_or_else(|p| p.into_inner());
+        known
+            .entry(interface.to_string())
+            .or_insert_with(|| rihs01(interface).ok())
+            .clone()
+    })
+}
+
 /// The endpoint USER_DATA that announces `hash` as rmw_fastrtps does
 /// (`rmw_dds_common::encode_type_hash_for_user_data_qos`): `typehash=RIHS01_<hex>;`.
 pub fn user_data(hash: &str) -> Vec<u8> {
