@@ -396,3 +396,126 @@ fn every_endpoint_announces_its_type_hash_as_rmw_fastrtps_does() {
     }
 }
 
+#[test]
+fn parameter_events_and_rosout_have_rcls_qos_and_rosout_its_history() {
+    if !ready("parameter_events_and_rosout_have_rcls_qos") {
+        return;
+    }
+    let node = NodeProc::start(123, &[]);
+    node.wait_log("parameter revision 0: continued branch");
+    let got = graph_peer(
+        123,
+        &[
+            "endpoints",
+            "/hopf_wheelset",
+            "--pub",
+            "/parameter_events",
+            "--pub",
+            "/rosout",
+            "--take",
+            "/hopf_wheelset/hopf_point:HopfPoint",
+        ],
+    )
+    .unwrap_or_else(|e| panic!("{e}\nnode log:\n{}", node.log()));
+    let qos_of = |t: &str| {
+        let pubs = got["topics"][t]["publishers"].as_array().unwrap();
+        let ours: Vec<&Value> = pubs
+            .iter()
+            .filter(|i| i["node_name"] == "hopf_wheelset")
+            .collect();
+        assert_eq!(ours.len(), 1, "{t}: {pubs:?}");
+        ours[0]["qos"].clone()
+    };
+    // rmw_qos_profile_parameter_events: reliable, volatile (keep last 1000: the depth of a
+    // remote writer is not announced, rclpy shows `unknown`)
+    let pe = qos_of("/parameter_events");
+    assert_eq!(pe["reliability"], "reliable", "{pe}");
+    assert_eq!(pe["durability"], "volatile", "{pe}");
+    // rcl_qos_profile_rosout_default: reliable, transient local, lifespan 10 s (keep last 1000)
+    let ro = qos_of("/rosout");
+    assert_eq!(ro["reliability"], "reliable", "{ro}");
+    assert_eq!(ro["durability"], "transient_local", "{ro}");
+    assert_eq!(ro["lifespan_s"], 10.0, "{ro}");
+    // no /clock subscription without use_sim_time (the node subscribes to nothing), and the
+    // message stamps are the system time
+    let subs = got["subscriptions"].as_object().unwrap();
+    assert!(!subs.contains_key("/clock"), "{subs:?}");
+    let hp = &got["taken"]["/hopf_wheelset/hopf_point"];
+    let lag = f(&hp["received_at"]) - f(&hp["stamp"]);
+    assert!((0.0..60.0).contains(&lag), "stamp {} s before arrival", lag);
+
+    // /rosout history: a late joiner gets every line of the last 10 s (keep last 1000), ...
+    let logged = node
+        .log()
+        .lines()
+        .filter(|l| l.contains("] [hopf_wheelset]: "))
+        .count();
+    let late = graph_peer(123, &["rosout", "hopf_wheelset", "--linger", "1.0"]).unwrap();
+    let records = late["records"].as_array().unwrap();
+    assert!(
+        records.len() >= logged.min(2) && logged >= 2,
+        "{} /rosout records for a late joiner, {logged} lines logged:\n{}",
+        records.len(),
+        node.log()
+    );
+    // ... and none older than the 10 s lifespan
+    let idle_from = std::time::Instant::now();
+    node.wait_log("no other node named /hopf_wheelset on the graph");
+    let last = std::time::Instant::now();
+    std::thread::sleep(std::time::Duration::from_secs(11).saturating_sub(last - idle_from));
+    let later = graph_peer(123, &["rosout", "hopf_wheelset", "--linger", "1.0"]).unwrap();
+    let old: Vec<&Value> = later["records"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| f(&r["age_s"]) > 10.5)
+        .collect();
+    assert!(old.is_empty(), "records past their 10 s lifespan: {old:?}");
+}
+
+#[test]
+fn with_use_sim_time_the_node_subscribes_clock_and_stamps_follow_it() {
+    if !ready("with_use_sim_time_the_node_subscribes_clock") {
+        return;
+    }
+    let node = NodeProc::start(124, &["-p", "use_sim_time:=true"]);
+    node.wait_log("parameter revision 0: continued branch");
+    let got = graph_peer(
+        124,
+        &[
+            "clock",
+            "/hopf_wheelset",
+            "--sec",
+            "1234.5",
+            "--refuse",
+            "use_sim_time=false",
+            "--set",
+            "epsilon_points=12",
+        ],
+    )
+    .unwrap_or_else(|e| panic!("{e}\nnode log:\n{}", node.log()));
+    // the node's own /clock subscription, as rclcpp's TimeSource makes it
+    let subs = got["clock_subscription"].as_array().unwrap();
+    let ours: Vec<&Value> = subs
+        .iter()
+        .filter(|s| s["node_name"] == "hopf_wheelset")
+        .collect();
+    assert_eq!(ours.len(), 1, "{subs:?}");
+    assert_eq!(ours[0]["topic_type"], "rosgraph_msgs/msg/Clock");
+    assert_eq!(ours[0]["reliability"], "best_effort");
+    assert_eq!(
+        ours[0]["topic_type_hash"],
+        rihs01("rosgraph_msgs/msg/Clock")
+    );
+    // the stamp of a result computed after /clock said 1234.5 s is 1234.5 s
+    assert_eq!(got["set"]["successful"], true, "{}", got["set"]);
+    assert_eq!(got["revision"], 1);
+    assert_eq!(f(&got["stamp"]), 1234.5, "{got}");
+    // use_sim_time is read at start-up: switching it later is refused, saying so
+    assert_eq!(got["refused"]["successful"], false, "{}", got["refused"]);
+    let why = got["refused"]["reason"].as_str().unwrap();
+    assert!(
+        why.contains("use_sim_time") && why.contains("start-up"),
+        "{why}"
+    );
+}

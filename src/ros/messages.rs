@@ -78,10 +78,11 @@ pub struct Header {
 }
 
 impl Header {
-    /// A header stamped now, without a frame.
+    /// A header stamped now (the node's ROS time: simulated with `use_sim_time`, see
+    /// [`super::sim_time`]), without a frame.
     pub fn now() -> Self {
         Self {
-            stamp: Time::now(),
+            stamp: super::sim_time::stamp(),
             frame_id: String::new(),
         }
     }

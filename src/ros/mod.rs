@@ -14,6 +14,7 @@
 //! - [`node`]: publishers and the services;
 //! - [`results`]: the computation worker, publishing each result as it comes, with its status;
 //! - [`revisions`]: answers from an older parameter revision say so;
+//! - [`sim_time`]: what `use_sim_time` means for this node;
 //! - [`type_hash`]: RIHS01 type hashes of the interfaces, as rosidl computes them.
 
 pub mod args;
@@ -27,6 +28,7 @@ pub mod params;
 pub mod replies;
 pub mod results;
 pub mod revisions;
+pub mod sim_time;
 pub mod type_hash;
 pub mod watchdog;
 

@@ -152,6 +152,9 @@ async fn run(
     let endpoints = create_endpoints(&mut node, &names)?;
     let param_servers = param_services::create(&mut node, &names, service_qos(), reply_qos())?;
     let node = Arc::new(node);
+    if super::sim_time::at_start_up(&ros) {
+        super::sim_time::follow(&node);
+    }
     let warn = log.clone();
     param_services::spawn(
         param_servers,
@@ -194,6 +197,11 @@ fn create_node(
     for (name, value) in params::declared(config) {
         opts = opts.declare_parameter(name, value);
     }
+    // read at start-up only: with it, ros2-client subscribes to /clock (src/ros/sim_time.rs)
+    opts = opts.declare_parameter(
+        crate::params_file::USE_SIM_TIME,
+        ros2_client::ParameterValue::Boolean(super::sim_time::at_start_up(ros)),
+    );
     let (bv, ba) = (Arc::clone(bridge), Arc::clone(bridge));
     opts = opts
         .parameter_validator(Box::new(move |n, v| bv.validate(n, v)))

@@ -114,8 +114,7 @@ pub fn descriptor(name: &str) -> raw::ParameterDescriptor {
     };
     if name == USE_SIM_TIME {
         d.r#type = raw::ParameterType::BOOL;
-        d.description =
-            "ROS time source of every node; this node computes on wall-clock time".into();
+        d.description = "ROS time source: true stamps the published messages with the simulated time of /clock (subscribed only then), false with the system time; read at start-up only (-p use_sim_time:=true), a later change to the other value is refused".into();
         d.read_only = false;
         return d;
     }
@@ -195,6 +194,12 @@ fn set_each(node: &Node, warn: &Warn, req: SetParametersRequest) -> SetParameter
             .into_iter()
             .map(|p| {
                 let Parameter { name, value } = Parameter::from(p);
+                if let Some(reason) = super::sim_time::refuse_change(node, &name, &value) {
+                    return raw::SetParametersResult {
+                        successful: false,
+                        reason,
+                    };
+                }
                 match node.set_parameter(&name, value) {
                     Ok(()) => raw::SetParametersResult {
                         successful: true,
@@ -236,14 +241,19 @@ fn set_atomically(
     }
     // the values reach the store (and /parameter_events) one by one, after the whole set was
     // checked; the one lock keeps every other request out meanwhile
-    let result = bridge.apply_all(&changes).and_then(|()| {
-        // the bridge holds the new set already: storing each value changes nothing more
-        for (name, value) in changes {
-            node.set_parameter(&name, value)
-                .map_err(|e| format!("`{name}` accepted in the set but not stored: {e}"))?;
-        }
-        Ok(())
-    });
+    let fixed = changes
+        .iter()
+        .find_map(|(n, v)| super::sim_time::refuse_change(node, n, v));
+    let result = fixed
+        .map_or_else(|| bridge.apply_all(&changes), Err)
+        .and_then(|()| {
+            // the bridge holds the new set already: storing each value changes nothing more
+            for (name, value) in changes {
+                node.set_parameter(&name, value)
+                    .map_err(|e| format!("`{name}` accepted in the set but not stored: {e}"))?;
+            }
+            Ok(())
+        });
     if let Err(e) = &result {
         warn(&format!("atomic parameter change refused: {e}"));
     }

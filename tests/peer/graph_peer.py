@@ -18,6 +18,16 @@ wait is bounded (--timeout) and waits for an event, never a fixed sleep.
                           topics rq/<S>Request and rr/<S>Reply). --take T:TYPE receives one
                           latched sample of T (TYPE a hopf_wheelset_msgs message); --orbit S
                           calls GetOrbit on S at 3.4 m/s.
+  rosout NODE_NAME --linger S
+                          a late /rosout subscriber (reliable, transient local, keep last 1000):
+                          every record of logger NODE_NAME received within S s of matching the
+                          node's /rosout writer (text, stamp, age at arrival)
+  clock NODE --sec T [--set NAME=VALUE] [--refuse NAME=VALUE]
+                          publish /clock (rosgraph_msgs/Clock, reliable, 20 Hz) at the constant
+                          time T s; wait until NODE subscribes to /clock; then set NAME=VALUE
+                          through NODE/set_parameters and report the header stamp of the next
+                          ~/hopf_point (of the new revision); --refuse: a set expected to be
+                          refused, its reason reported
 NODE is the fully qualified node name, e.g. /hopf_wheelset or /rig/front.
 """
 import argparse
@@ -130,7 +140,10 @@ def cmd_endpoints(node, a):
         m = got[0]
         rev = m.parameters_revision if hasattr(m, 'parameters_revision') else \
             m.hopf.parameters_revision
-        out['taken'][topic] = {'parameters_revision': rev}
+        stamp = m.header.stamp if hasattr(m, 'header') else m.hopf.header.stamp
+        out['taken'][topic] = {'parameters_revision': rev,
+                               'stamp': stamp.sec + stamp.nanosec * 1e-9,
+                               'received_at': time.time()}
     if a.orbit:
         from hopf_wheelset_msgs.srv import GetOrbit
         cli = node.create_client(GetOrbit, a.orbit)
@@ -142,6 +155,92 @@ def cmd_endpoints(node, a):
             raise TimeoutError(f'no response from {a.orbit}')
         r = fut.result()
         out['orbit'] = {'success': r.success, 'message': r.message, 'orbits': len(r.orbits)}
+    return out
+
+
+def cmd_rosout(node, a):
+    from rcl_interfaces.msg import Log
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                     history=HistoryPolicy.KEEP_LAST)
+    got = []
+    sub = node.create_subscription(
+        Log, '/rosout', lambda m: got.append((m, time.time())) if m.name == a.node else None,
+        qos)
+    spin_until(node, lambda: any(i.node_name == a.node
+                                 for i in node.get_publishers_info_by_topic('/rosout')),
+               a.timeout, f'the /rosout writer of {a.node}')
+    spin_until(node, lambda: sub.get_publisher_count() > 0, a.timeout, 'a matched /rosout')
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < a.linger:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return {'records': [{'msg': m.msg, 'stamp': m.stamp.sec + m.stamp.nanosec * 1e-9,
+                         'age_s': t - (m.stamp.sec + m.stamp.nanosec * 1e-9)}
+                        for m, t in got]}
+
+
+def cmd_clock(node, a):
+    from rosgraph_msgs.msg import Clock
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    from hopf_wheelset_msgs.msg import HopfPoint
+    ns, _, name = a.node.rpartition('/')
+    ns = ns or '/'
+    pub = node.create_publisher(Clock, '/clock', QoSProfile(
+        depth=1, reliability=ReliabilityPolicy.RELIABLE))
+    msg = Clock()
+    msg.clock.sec = int(a.sec)
+    msg.clock.nanosec = int(round((a.sec - int(a.sec)) * 1e9))
+    node.create_timer(0.05, lambda: pub.publish(msg))
+    spin_until(node, lambda: '/clock' in dict(
+        node.get_subscriber_names_and_types_by_node(name, ns)) if (name, ns) in
+        node.get_node_names_and_namespaces() else False, a.timeout, f'{a.node} on /clock')
+    out = {'clock_subscription': [
+        {'node_name': i.node_name, 'topic_type': i.topic_type,
+         'topic_type_hash': str(i.topic_type_hash),
+         'reliability': i.qos_profile.reliability.name.lower(),
+         'durability': i.qos_profile.durability.name.lower()}
+        for i in node.get_subscriptions_info_by_topic('/clock')]}
+    spin_until(node, lambda: pub.get_subscription_count() > 0, a.timeout, 'a matched /clock')
+    # a few /clock samples reach the node before the set
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 0.5:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    cli = node.create_client(SetParameters, f'{a.node}/set_parameters')
+    if not cli.wait_for_service(timeout_sec=a.timeout):
+        raise TimeoutError('set_parameters not available')
+
+    def set_param(spec):
+        pname, _, text = spec.partition('=')
+        pv = ParameterValue()
+        if text in ('true', 'false'):
+            pv.type = ParameterType.PARAMETER_BOOL
+            pv.bool_value = text == 'true'
+        elif '.' in text:
+            pv.type = ParameterType.PARAMETER_DOUBLE
+            pv.double_value = float(text)
+        else:
+            pv.type = ParameterType.PARAMETER_INTEGER
+            pv.integer_value = int(text)
+        fut = cli.call_async(SetParameters.Request(parameters=[Parameter(name=pname, value=pv)]))
+        rclpy.spin_until_future_complete(node, fut, timeout_sec=a.timeout)
+        if not fut.done():
+            raise TimeoutError(f'no answer to set {spec}')
+        r = fut.result().results[0]
+        return {'successful': r.successful, 'reason': r.reason}
+    if a.refuse:
+        out['refused'] = set_param(a.refuse)
+    if a.set:
+        latest = []
+        node.create_subscription(HopfPoint, f'{a.node}/hopf_point', latest.append, LATCHED)
+        spin_until(node, lambda: latest, a.timeout, 'the current ~/hopf_point')
+        rev = latest[-1].parameters_revision
+        out['set'] = set_param(a.set)
+        spin_until(node, lambda: latest[-1].parameters_revision > rev, a.timeout,
+                   'the ~/hopf_point of the new revision')
+        st = latest[-1].header.stamp
+        out['stamp'] = st.sec + st.nanosec * 1e-9
+        out['revision'] = latest[-1].parameters_revision
     return out
 
 
@@ -157,6 +256,11 @@ def main():
     s.add_argument('--srv', action='append', default=[])
     s.add_argument('--take', action='append', default=[])
     s.add_argument('--orbit')
+    s = sub.add_parser('rosout'); s.add_argument('node')
+    s.add_argument('--linger', type=float, default=1.0)
+    s = sub.add_parser('clock'); s.add_argument('node')
+    s.add_argument('--sec', type=float, required=True)
+    s.add_argument('--set'); s.add_argument('--refuse')
     a = p.parse_args()
     if a.cmd == 'resolve':
         try:
