@@ -317,6 +317,22 @@ fn rihs01(ty: &str) -> String {
     hopf_wheelset::ros::type_hash::rihs01(ty).unwrap()
 }
 
+/// The RIHS01 hash rosidl wrote for `ty` (`hopf_wheelset_msgs/msg/Type` or `…/srv/Service`)
+/// when `scripts/setup-peer.sh` built `msg/`: `share/hopf_wheelset_msgs/{msg,srv}/T.json`.
+fn rosidls_hash(ty: &str) -> String {
+    let (_, rest) = ty.split_once('/').unwrap();
+    let json = root()
+        .join(".peer/install/share/hopf_wheelset_msgs")
+        .join(format!("{rest}.json"));
+    let text = std::fs::read_to_string(&json).unwrap_or_else(|e| panic!("{}: {e}", json.display()));
+    let v: Value = serde_json::from_str(&text).unwrap();
+    let hashes = v["type_hashes"].as_array().unwrap();
+    let h = hashes.iter().find(|h| h["type_name"] == ty);
+    h.and_then(|h| h["hash_string"].as_str())
+        .unwrap_or_else(|| panic!("no hash of {ty} in {}", json.display()))
+        .to_string()
+}
+
 #[test]
 fn every_endpoint_announces_its_type_hash_as_rmw_fastrtps_does() {
     if !ready("every_endpoint_announces_its_type_hash") {
@@ -384,6 +400,10 @@ fn every_endpoint_announces_its_type_hash_as_rmw_fastrtps_does() {
         assert_eq!(pubs[0]["node_name"], "hopf_wheelset", "{t}: {}", pubs[0]);
         assert_eq!(pubs[0]["topic_type"], ty, "{t}");
         assert_eq!(pubs[0]["topic_type_hash"], rihs01(ty), "{t}: {}", pubs[0]);
+        if ty.starts_with("hopf_wheelset_msgs/") {
+            // what rosidl computed for the interface package built from msg/
+            assert_eq!(pubs[0]["topic_type_hash"], rosidls_hash(ty), "{t}");
+        }
     }
     // a service's request reader and reply writer carry the service type's hash
     for (s, ty) in services {
@@ -392,6 +412,9 @@ fn every_endpoint_announces_its_type_hash_as_rmw_fastrtps_does() {
         assert_eq!((readers.len(), writers.len()), (1, 1), "{s}: {e}");
         for i in readers.iter().chain(&writers) {
             assert_eq!(i["topic_type_hash"], rihs01(ty), "{s}: {i}");
+            if ty.starts_with("hopf_wheelset_msgs/") {
+                assert_eq!(i["topic_type_hash"], rosidls_hash(ty), "{s}: {i}");
+            }
         }
     }
 }
@@ -444,17 +467,33 @@ fn parameter_events_and_rosout_have_rcls_qos_and_rosout_its_history() {
     let lag = f(&hp["received_at"]) - f(&hp["stamp"]);
     assert!((0.0..60.0).contains(&lag), "stamp {} s before arrival", lag);
 
-    // /rosout history: a late joiner gets every line of the last 10 s (keep last 1000), ...
-    let logged = node
-        .log()
-        .lines()
-        .filter(|l| l.contains("] [hopf_wheelset]: "))
-        .count();
-    let late = graph_peer(123, &["rosout", "hopf_wheelset", "--linger", "1.0"]).unwrap();
+    // /rosout history: a late joiner gets every line of the last 10 s (keep last 1000): five
+    // warnings logged just before it subscribes, all five received (keep last 1: one)
+    let late = graph_peer(
+        123,
+        &[
+            "rosout",
+            "hopf_wheelset",
+            "--linger",
+            "1.0",
+            "--provoke",
+            "5",
+        ],
+    )
+    .unwrap_or_else(|e| panic!("{e}\nnode log:\n{}", node.log()));
     let records = late["records"].as_array().unwrap();
-    assert!(
-        records.len() >= logged.min(2) && logged >= 2,
-        "{} /rosout records for a late joiner, {logged} lines logged:\n{}",
+    let refusals = records
+        .iter()
+        .filter(|r| {
+            r["msg"]
+                .as_str()
+                .is_some_and(|m| m.contains("atomic parameter change refused"))
+        })
+        .count();
+    assert_eq!(
+        refusals,
+        5,
+        "{} /rosout records for a late joiner: {records:?}\nnode log:\n{}",
         records.len(),
         node.log()
     );
@@ -517,5 +556,82 @@ fn with_use_sim_time_the_node_subscribes_clock_and_stamps_follow_it() {
     assert!(
         why.contains("use_sim_time") && why.contains("start-up"),
         "{why}"
+    );
+}
+
+/// The lines of the ```LANG block of docs/ros.md that follows `heading`, continuations
+/// (`\` at the end) joined, comments and blank lines dropped.
+fn docs_block(heading: &str, lang: &str) -> Vec<String> {
+    let text = std::fs::read_to_string(root().join("docs/ros.md")).unwrap();
+    let from = text
+        .find(heading)
+        .unwrap_or_else(|| panic!("no `{heading}` in docs/ros.md"));
+    let open = format!("```{lang}\n");
+    let start = from + text[from..].find(&open).unwrap() + open.len();
+    let body = &text[start..start + text[start..].find("```").unwrap()];
+    let mut lines = Vec::new();
+    let mut cur = String::new();
+    for l in body.lines() {
+        if lang == "bash" && (l.trim_start().starts_with('#') || l.trim().is_empty()) {
+            continue;
+        }
+        match l.strip_suffix('\\') {
+            Some(head) if lang == "bash" => cur.push_str(head),
+            _ => {
+                cur.push_str(l);
+                lines.push(std::mem::take(&mut cur));
+            }
+        }
+    }
+    lines
+}
+
+#[test]
+fn the_run_and_rclpy_lines_of_docs_ros_md_work_as_written() {
+    if !ready("the_run_and_rclpy_lines_of_docs_ros_md") {
+        return;
+    }
+    // "Run the node": the ROS-style line, word for word (from the repository's root)
+    let run = docs_block("### Run the node", "bash");
+    let line = run
+        .iter()
+        .find(|l| l.contains("--params-file params/hopf_wheelset.yaml"))
+        .expect("the --ros-args line of `Run the node`");
+    let words: Vec<&str> = line.split_whitespace().collect();
+    assert_eq!(words[0], "./target/release/hopf-wheelset", "{line}");
+    let mut cmd = Command::new(BIN);
+    cmd.args(&words[1..]).current_dir(root());
+    let node = NodeProc::spawn(cmd, 125);
+    node.wait_log("parameter revision 0");
+    let got = peer(&node, &["graph", "/rig/front"]);
+    // the two overrides over the file (which holds the defaults), on the renamed node
+    assert_eq!(f(&got["parameters"]["h3"]["double"]), 20.7, "{line}");
+    assert_eq!(got["parameters"]["epsilon_points"]["integer"], 40, "{line}");
+    drop(node);
+
+    // "From rclpy": the snippet as written, against a node of the default name
+    let node = NodeProc::start(125, &[]);
+    node.wait_log("parameter revision 0: continued branch");
+    let script = docs_block("### From rclpy", "python").join("\n");
+    let out = Command::new("bash")
+        .arg("-c")
+        .arg(r#". "$0" && exec timeout 120 python -c "$1""#)
+        .arg(root().join(".peer/env.sh"))
+        .arg(&script)
+        .env("ROS_DOMAIN_ID", "125")
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}\n{stdout}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // the last line: success, the message, (period, stable, 100 samples) of each orbit
+    let last = stdout.lines().last().unwrap_or("");
+    assert!(
+        last.starts_with("True ") && last.contains(", 100)"),
+        "{stdout}"
     );
 }

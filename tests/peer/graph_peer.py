@@ -18,10 +18,12 @@ wait is bounded (--timeout) and waits for an event, never a fixed sleep.
                           topics rq/<S>Request and rr/<S>Reply). --take T:TYPE receives one
                           latched sample of T (TYPE a hopf_wheelset_msgs message); --orbit S
                           calls GetOrbit on S at 3.4 m/s.
-  rosout NODE_NAME --linger S
+  rosout NODE_NAME --linger S [--provoke N --node-fq NODE]
                           a late /rosout subscriber (reliable, transient local, keep last 1000):
                           every record of logger NODE_NAME received within S s of matching the
-                          node's /rosout writer (text, stamp, age at arrival)
+                          node's /rosout writer (text, stamp, age at arrival); --provoke: first
+                          N refused SetParametersAtomically calls (mass -1.0) to NODE, each of
+                          which the node logs
   clock NODE --sec T [--set NAME=VALUE] [--refuse NAME=VALUE]
                           publish /clock (rosgraph_msgs/Clock, reliable, 20 Hz) at the constant
                           time T s; wait until NODE subscribes to /clock; then set NAME=VALUE
@@ -159,7 +161,22 @@ def cmd_endpoints(node, a):
 
 
 def cmd_rosout(node, a):
-    from rcl_interfaces.msg import Log
+    from rcl_interfaces.msg import Log, Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParametersAtomically
+    if a.provoke:
+        # N refused atomic sets (mass -1.0): the node logs a warning line for each, just
+        # before this late /rosout reader is created
+        ns, _, name = a.node_fq.rpartition('/')
+        cli = node.create_client(SetParametersAtomically, f'{a.node_fq}/set_parameters_atomically')
+        if not cli.wait_for_service(timeout_sec=a.timeout):
+            raise TimeoutError('set_parameters_atomically not available')
+        bad = Parameter(name='mass', value=ParameterValue(
+            type=ParameterType.PARAMETER_DOUBLE, double_value=-1.0))
+        for _ in range(a.provoke):
+            fut = cli.call_async(SetParametersAtomically.Request(parameters=[bad]))
+            rclpy.spin_until_future_complete(node, fut, timeout_sec=a.timeout)
+            if not fut.done() or fut.result().result.successful:
+                raise RuntimeError('the refused set was not refused')
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      history=HistoryPolicy.KEEP_LAST)
@@ -258,6 +275,8 @@ def main():
     s.add_argument('--orbit')
     s = sub.add_parser('rosout'); s.add_argument('node')
     s.add_argument('--linger', type=float, default=1.0)
+    s.add_argument('--provoke', type=int, default=0)
+    s.add_argument('--node-fq', default='/hopf_wheelset')
     s = sub.add_parser('clock'); s.add_argument('node')
     s.add_argument('--sec', type=float, required=True)
     s.add_argument('--set'); s.add_argument('--refuse')
