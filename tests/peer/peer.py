@@ -217,8 +217,19 @@ def cmd_orbit(node, a):
 def cmd_set(node, a):
     logs, events = [], []
     node.create_subscription(Log, '/rosout', logs.append, ROSOUT)
-    # transient local like the writer: an event published before our reader matched still comes
-    node.create_subscription(ParameterEvent, '/parameter_events', events.append, ROSOUT)
+    # rclpy's own /parameter_events QoS (reliable, volatile, keep last 1000, as the node's
+    # writer): volatile, so wait until every writer on the graph, the node's among them, is
+    # matched before setting anything
+    from rclpy.qos import qos_profile_parameter_events
+    pe = node.create_subscription(ParameterEvent, '/parameter_events', events.append,
+                                  qos_profile_parameter_events)
+    ns, _, name = a.node.rpartition('/')
+
+    def pe_matched():
+        infos = node.get_publishers_info_by_topic('/parameter_events')
+        return any(i.node_name == name and i.node_namespace == (ns or '/') for i in infos) \
+            and pe.get_publisher_count() >= len(infos)
+    spin_until(node, pe_matched, a.timeout, f'the /parameter_events writer of {a.node}')
     pairs = list(zip(a.pairs[0::2], a.pairs[1::2]))
     results, dt = set_params(node, a.node, pairs, a.timeout)
     out = {'results': results, 'round_trip': dt}
