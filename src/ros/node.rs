@@ -125,7 +125,11 @@ async fn run(
     warnings: Vec<String>,
     allow_duplicate: bool,
 ) -> Result<(), String> {
-    let ctx = Context::with_options(ContextOptions::new().domain_id(domain))
+    // every endpoint announces its RIHS01 type hash (ros2-client patch 1)
+    let options = ContextOptions::new()
+        .domain_id(domain)
+        .type_hashes(super::type_hash::announcer());
+    let ctx = Context::with_options(options)
         .map_err(|e| format!("cannot create the DDS participant: {e:?}"))?;
     super::watchdog::start(
         ctx.domain_participant().background_threads_probe(),
@@ -150,6 +154,9 @@ async fn run(
     let monitor = super::monitor::create(&mut node, &names)?;
     let param_servers = param_services::create(&mut node, &names, service_qos(), reply_qos())?;
     let node = Arc::new(node);
+    if super::sim_time::at_start_up(&ros) {
+        super::sim_time::follow(&node);
+    }
     let warn = log.clone();
     param_services::spawn(
         param_servers,
@@ -206,6 +213,11 @@ fn create_node(
     for (name, value) in params::declared(config) {
         opts = opts.declare_parameter(name, value);
     }
+    // read at start-up only: with it, ros2-client subscribes to /clock (src/ros/sim_time.rs)
+    opts = opts.declare_parameter(
+        crate::params_file::USE_SIM_TIME,
+        ros2_client::ParameterValue::Boolean(super::sim_time::at_start_up(ros)),
+    );
     let (bv, ba) = (Arc::clone(bridge), Arc::clone(bridge));
     opts = opts
         .parameter_validator(Box::new(move |n, v| bv.validate(n, v)))
