@@ -852,9 +852,12 @@ struct CsvPoint<'a> {
 /// The one column that only Weber's branch CSV has (after `residual`).
 const CONTRACTION_RATE: &str = "contraction_rate";
 
+/// A CSV column: its name and how its cell is written.
+type CsvColumn = (&'static str, fn(&CsvPoint) -> String);
+
 /// The columns of the branch CSVs (`branch --csv`, with or without `--method continuation`), in
 /// order, named as the JSON keys, each with how its cell is written (numbers in `{:e}`).
-const BRANCH_CSV_COLUMNS: [(&str, fn(&CsvPoint) -> String); 17] = [
+const BRANCH_CSV_COLUMNS: [CsvColumn; 17] = [
     ("epsilon", |p| format!("{:e}", p.orbit.epsilon)),
     ("mu", |p| format!("{:e}", p.mu)),
     ("gamma", |p| format!("{:e}", p.orbit.gamma)),
