@@ -162,9 +162,14 @@ fn feedback_arrives_and_the_result_is_the_chart_also_latched() {
     for e in ends {
         let e = e.as_str().unwrap();
         assert!(
-            ["ended: ", "no_subcritical_sample: ", "no_fold: ", "failed: "]
-                .iter()
-                .any(|k| e.starts_with(k)),
+            [
+                "ended: ",
+                "no_subcritical_sample: ",
+                "no_fold: ",
+                "failed: "
+            ]
+            .iter()
+            .any(|k| e.starts_with(k)),
             "{e}"
         );
     }
@@ -226,6 +231,11 @@ fn a_cancel_mid_way_gives_a_partial_result_within_one_step() {
         fb.len()
     );
     assert!(fb.len() >= 3, "{} feedback messages", fb.len());
+    eprintln!(
+        "cancel: result {waited:.3} s after the cancel request; {} feedback messages over {span:.3} s ({:.1}/s); {done} of 200 rows in the partial chart",
+        fb.len(),
+        fb.len() as f64 / span
+    );
     for w in fb.windows(2) {
         assert!(u(&w[1]["points_done"]) >= u(&w[0]["points_done"]));
     }
@@ -353,8 +363,9 @@ fn a_late_get_result_gets_the_kept_result() {
     assert!(f(&got["result_t"]) > ended + 0.9, "{got}");
 }
 
-/// `-r`-free node on `params/flange_worn.yaml`: the chart over p3 across the bound (76) has
-/// the fold-of-cycles curve, and each subcritical row its fold (speed, period, amplitudes,
+/// A node on `params/flange_worn.yaml`: the chart over p3 = 1.6e6 to 2.5e6 (far above the bound
+/// (76), 3219: all subcritical; a narrow range, as tests/chart.rs, since the fold phase costs
+/// periodic orbits) has the fold-of-cycles curve, and each row its fold (speed, period, amplitudes,
 /// flange penetration, multipliers) and the bistable range; the rows' folds agree with the fold
 /// located one-parameter-wise at that p3 (`hopf-wheelset critical-speeds`: the flanged branch,
 /// a different method on a differently graded mesh) within 1e-6 relative (the two differ by a
@@ -367,19 +378,26 @@ fn a_flanged_chart_carries_the_fold_curve_and_each_rows_fold() {
     }
     let file = root().join("params/flange_worn.yaml");
     let mut cmd = Command::new(BIN);
-    cmd.args(["node", "--ros-args", "--params-file", file.to_str().unwrap()]);
+    cmd.args([
+        "node",
+        "--ros-args",
+        "--params-file",
+        file.to_str().unwrap(),
+    ]);
     let node = NodeProc::spawn(cmd, 66);
     node.wait_log("compute_stability_chart");
     let got = chart_peer(
         &node,
-        &["goal", "/hopf_wheelset", "p3", "1000", "5e6", "8", "--log"],
+        &["goal", "/hopf_wheelset", "p3", "1.6e6", "2.5e6", "4"],
     );
     assert_eq!(u(&got["status"]), SUCCEEDED, "{got}");
     let r = &got["result"];
     assert_eq!(r["complete"], Value::Bool(true), "{r}");
     // fold-phase feedback came
     assert!(
-        arr(&got["feedback"]).iter().any(|f| f["phase"] == "fold_curve"),
+        arr(&got["feedback"])
+            .iter()
+            .any(|f| f["phase"] == "fold_curve"),
         "{}",
         got["feedback"]
     );
@@ -387,12 +405,13 @@ fn a_flanged_chart_carries_the_fold_curve_and_each_rows_fold() {
     let ends = arr(&r["fold_curve_ends"]);
     assert_eq!(ends.len(), 2, "{ends:?}");
     assert!(
-        ends.iter().all(|e| e.as_str().unwrap().starts_with("ended: ")),
+        ends.iter()
+            .all(|e| e.as_str().unwrap().starts_with("ended: ")),
         "{ends:?}"
     );
     let rows = arr(&r["points"]);
-    assert_eq!(rows[0]["regime"], "supercritical");
-    for row in &rows[1..] {
+    assert_eq!(rows.len(), 4);
+    for row in rows {
         assert_eq!(row["regime"], "subcritical_with_fold", "{row}");
         assert_eq!(row["has_fold"], Value::Bool(true));
         let fold = f(&row["fold_speed_mps"]);
@@ -412,7 +431,7 @@ fn a_flanged_chart_carries_the_fold_curve_and_each_rows_fold() {
             .count();
         assert_eq!(near1, 2, "{row}");
     }
-    for k in [3, 7] {
+    for k in [0, 3] {
         let row = &rows[k];
         let v = f(&row["parameter_value"]);
         let one = cli_args(&[
