@@ -65,6 +65,14 @@ impl Time {
             nanosec: d.subsec_nanos(),
         }
     }
+
+    /// The time `ns` nanoseconds after the Unix epoch (saturating at `i32::MAX` seconds).
+    pub fn from_nanos(ns: i64) -> Self {
+        Self {
+            sec: i32::try_from(ns.div_euclid(1_000_000_000)).unwrap_or(i32::MAX),
+            nanosec: ns.rem_euclid(1_000_000_000) as u32,
+        }
+    }
 }
 
 /// `std_msgs/Header`.
@@ -82,7 +90,7 @@ impl Header {
     /// [`super::sim_time`]), without a frame.
     pub fn now() -> Self {
         Self {
-            stamp: super::sim_time::stamp(),
+            stamp: super::sim_time::simulated_nanos().map_or_else(Time::now, Time::from_nanos),
             frame_id: String::new(),
         }
     }

@@ -21,7 +21,6 @@ use ros2_client::{Node, ParameterValue};
 use std::sync::{Mutex, Weak};
 
 use super::args::{ParamSource, RosArgs};
-use super::messages::Time;
 
 /// The node whose ROS time message stamps follow, when `use_sim_time` is true (a weak
 /// reference: the node is dropped at shutdown as before).
@@ -61,24 +60,15 @@ pub fn follow(node: &std::sync::Arc<Node>) {
     *SIMULATED.lock().unwrap_or_else(|p| p.into_inner()) = Some(std::sync::Arc::downgrade(node));
 }
 
-/// The stamp of a message published now: the node's simulated time if it follows one, else
-/// the system time.
-pub fn stamp() -> Time {
-    let node = SIMULATED
+/// The node's simulated time now, in nanoseconds since the Unix epoch, if message stamps
+/// follow one (`use_sim_time` true); `None`: stamp with the system time.
+pub fn simulated_nanos() -> Option<i64> {
+    SIMULATED
         .lock()
         .unwrap_or_else(|p| p.into_inner())
         .as_ref()
-        .and_then(Weak::upgrade);
-    match node {
-        Some(n) => {
-            let ns = n.time_now().to_nanos();
-            Time {
-                sec: i32::try_from(ns.div_euclid(1_000_000_000)).unwrap_or(i32::MAX),
-                nanosec: ns.rem_euclid(1_000_000_000) as u32,
-            }
-        }
-        None => Time::now(),
-    }
+        .and_then(Weak::upgrade)
+        .map(|n| n.time_now().to_nanos())
 }
 
 /// Refuses a run-time change of `use_sim_time` to a value other than the node's (the `/clock`
