@@ -198,7 +198,7 @@ struct Work {
 /// What the worker reports.
 enum Event {
     Started(GoalId),
-    Progress(GoalId, StabilityChartFeedback),
+    Progress(GoalId, Box<StabilityChartFeedback>),
     Finished(GoalId, GoalStatusEnum, Box<Chart>),
 }
 
@@ -226,7 +226,7 @@ fn worker(rx: std::sync::mpsc::Receiver<Work>, tx: mpsc::UnboundedSender<Event>,
         let t = Instant::now();
         let req = w.goal.request();
         let mut progress = |p: &chart::ChartProgress| {
-            let _ = tx.send(Event::Progress(w.id, p.into()));
+            let _ = tx.send(Event::Progress(w.id, Box::new(p.into())));
             if !delay.is_zero() {
                 std::thread::sleep(delay);
             }
@@ -548,7 +548,7 @@ impl Protocol {
                         self.flush_feedback(true);
                     }
                 }
-                self.pending = Some((id, f));
+                self.pending = Some((id, *f));
             }
             Event::Finished(id, status, chart) => {
                 if self.pending.as_ref().is_some_and(|(p, _)| *p == id) {
