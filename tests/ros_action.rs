@@ -17,7 +17,6 @@ use serde_json::Value;
 use std::process::{Command, Stdio};
 
 /// `GoalStatus` codes (action_msgs/msg/GoalStatus).
-const ACCEPTED: u64 = 1;
 const EXECUTING: u64 = 2;
 const SUCCEEDED: u64 = 4;
 const CANCELED: u64 = 5;
@@ -312,7 +311,10 @@ fn two_clients_at_once_the_second_goal_waits_for_the_first() {
             .find(|s| u(&s["status"]) == code)
             .map(|s| f(&s["t"]))
     };
-    assert!(st(second, ACCEPTED).is_some(), "{second}");
+    // (its ACCEPTED status is not asserted: the node publishes it on the status topic when it
+    // answers the goal, and rclpy drops a status that arrives before it has processed the goal
+    // response (no goal handle yet); the node publishes statuses on changes only, as rcl_action
+    // does, so the next one rclpy sees may be EXECUTING. The waiting itself is asserted next.)
     let second_ran = st(second, EXECUTING).expect("the second goal executed");
     let first_done = st(first, SUCCEEDED).unwrap_or(f(&first["result_t"]));
     assert!(

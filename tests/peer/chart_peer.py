@@ -172,6 +172,13 @@ def collect_result(ex, run, timeout):
     spin_until(ex, done, timeout, 'the result')
     run.result = run.result_future.result()
     run.result_t = time.monotonic() - run.t0
+    # the terminal status comes on the status topic, another DDS writer than the result reply:
+    # the node publishes it first, but rclpy may take the reply first. Wait for it (bounded)
+    # so that `statuses` shows what the status topic said.
+    def terminal():
+        run.record_status()
+        return run.status() in TERMINAL
+    spin_until(ex, terminal, min(timeout, 5.0), 'the terminal status after the result')
 
 
 def cmd_goal(a):
