@@ -195,6 +195,36 @@ mod tests {
     use crate::model::force::{CVec4, ForceLaw};
     use crate::model::{State, WheelsetParams};
 
+    /// A symmetric bilinear map (`Q[i][j][k] = Q[i][k][j]`) with entries of size `scale`,
+    /// fixed (not random) so that the tests repeat exactly.
+    fn symmetric_q(scale: f64) -> [[[f64; 4]; 4]; 4] {
+        let mut q = [[[0.0; 4]; 4]; 4];
+        for (n, v) in q.iter_mut().flatten().flatten().enumerate() {
+            *v = scale * ((n as f64 * 0.7).sin() + 0.3);
+        }
+        for i in 0..4 {
+            for j in 0..4 {
+                for k in 0..j {
+                    q[i][j][k] = q[i][k][j];
+                }
+            }
+        }
+        q
+    }
+
+    /// `Q(u, v)_i = Σ_jk Q[i][j][k] u_j v_k`.
+    fn bilinear(q: &[[[f64; 4]; 4]; 4], u: &CVec4, v: &CVec4) -> CVec4 {
+        let mut r = CVec4::zeros();
+        for i in 0..4 {
+            for j in 0..4 {
+                for k in 0..4 {
+                    r[i] += u[j] * v[k] * q[i][j][k];
+                }
+            }
+        }
+        r
+    }
+
     /// The wheelset in other coordinates `x = y + Q(y, y)` (`Q` a symmetric bilinear map):
     /// `g(y) = (I + 2Q(y, ·))⁻¹ f(y + Q(y, y))` has the same linear part but `D²g(0) ≠ 0`. Only
     /// its multilinear derivatives at rest are needed, from the expansion to third order:
@@ -207,15 +237,7 @@ mod tests {
 
     impl Transformed {
         fn quad(&self, u: &CVec4, v: &CVec4) -> CVec4 {
-            let mut r = CVec4::zeros();
-            for i in 0..4 {
-                for j in 0..4 {
-                    for k in 0..4 {
-                        r[i] += u[j] * v[k] * self.q[i][j][k];
-                    }
-                }
-            }
-            r
+            bilinear(&self.q, u, v)
         }
         fn ac(&self) -> Matrix4<C64> {
             self.a.map(|x| C64::new(x, 0.0))
@@ -274,17 +296,7 @@ mod tests {
             let field = VectorField::new(&p);
             let a0 = field.linear_matrix(h.gamma0);
             let base = first_lyapunov(&field, &a0, h.beta, &h.c, &h.cl);
-            let mut q = [[[0.0; 4]; 4]; 4];
-            for (n, v) in q.iter_mut().flatten().flatten().enumerate() {
-                *v = 0.05 * ((n as f64 * 0.7).sin() + 0.3);
-            }
-            for i in 0..4 {
-                for j in 0..4 {
-                    for k in 0..j {
-                        q[i][j][k] = q[i][k][j];
-                    }
-                }
-            }
+            let q = symmetric_q(0.05);
             let t = VectorField {
                 laws: Transformed { field, a: a0, q },
             };
@@ -319,15 +331,7 @@ mod tests {
 
     impl Warped {
         fn quad(&self, u: &CVec4, v: &CVec4) -> CVec4 {
-            let mut r = CVec4::zeros();
-            for i in 0..4 {
-                for j in 0..4 {
-                    for k in 0..4 {
-                        r[i] += u[j] * v[k] * self.q[i][j][k];
-                    }
-                }
-            }
-            r
+            bilinear(&self.q, u, v)
         }
         fn nonlinear(&self, y: &CVec4) -> CVec4 {
             let ac = self.a.map(|x| C64::new(x, 0.0));
@@ -407,17 +411,7 @@ mod tests {
             let field = VectorField::new(&p);
             let a0 = field.linear_matrix(h.gamma0);
             let base = second_lyapunov(&field, &a0, h.beta, &h.c, &h.cl);
-            let mut q = [[[0.0; 4]; 4]; 4];
-            for (n, v) in q.iter_mut().flatten().flatten().enumerate() {
-                *v = scale * ((n as f64 * 0.7).sin() + 0.3);
-            }
-            for i in 0..4 {
-                for j in 0..4 {
-                    for k in 0..j {
-                        q[i][j][k] = q[i][k][j];
-                    }
-                }
-            }
+            let q = symmetric_q(scale);
             let qn = q
                 .iter()
                 .map(|m| m.iter().flatten().map(|x| x.abs()).sum::<f64>())
