@@ -14,7 +14,7 @@ mod common;
 
 use common::*;
 use serde_json::Value;
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 /// `GoalStatus` codes (action_msgs/msg/GoalStatus).
 const EXECUTING: u64 = 2;
@@ -23,30 +23,8 @@ const CANCELED: u64 = 5;
 
 /// Runs `chart_peer.py ARGS` on the node's domain; its JSON.
 fn chart_peer(node: &NodeProc, args: &[&str]) -> Value {
-    let out = Command::new("bash")
-        .arg("-c")
-        .arg(r#". "$0" && exec timeout 150 python "$@""#)
-        .arg(root().join(".peer/env.sh"))
-        .arg(root().join("tests/peer/chart_peer.py"))
-        .arg("--timeout")
-        .arg(TIMEOUT.as_secs().to_string())
-        .args(args)
-        .env("ROS_DOMAIN_ID", node.domain.to_string())
-        .stdin(Stdio::null())
-        .output()
-        .expect("start the rclpy peer");
-    assert!(
-        out.status.success(),
-        "peer {args:?} failed: {}\nnode log:\n{}",
-        String::from_utf8_lossy(&out.stderr),
-        node.log()
-    );
-    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
-        panic!(
-            "peer printed no JSON ({e}): {}",
-            String::from_utf8_lossy(&out.stdout)
-        )
-    })
+    peer_script_in("chart_peer.py", node.domain, args)
+        .unwrap_or_else(|e| panic!("{e}\nnode log:\n{}", node.log()))
 }
 
 /// A node on `domain` with default parameters; every continuation step of a chart takes at

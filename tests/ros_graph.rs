@@ -17,30 +17,7 @@ use std::process::{Command, Stdio};
 
 /// Runs `graph_peer.py ARGS` on `domain`; its JSON.
 fn graph_peer(domain: u16, args: &[&str]) -> Result<Value, String> {
-    let out = Command::new("bash")
-        .arg("-c")
-        .arg(r#". "$0" && exec timeout 200 python "$@""#)
-        .arg(root().join(".peer/env.sh"))
-        .arg(root().join("tests/peer/graph_peer.py"))
-        .arg("--timeout")
-        .arg(TIMEOUT.as_secs().to_string())
-        .args(args)
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .stdin(Stdio::null())
-        .output()
-        .expect("start the rclpy graph peer");
-    if !out.status.success() {
-        return Err(format!(
-            "graph_peer {args:?} failed: {}",
-            String::from_utf8_lossy(&out.stderr)
-        ));
-    }
-    serde_json::from_slice(&out.stdout).map_err(|e| {
-        format!(
-            "graph_peer printed no JSON ({e}): {}",
-            String::from_utf8_lossy(&out.stdout)
-        )
-    })
+    peer_script_in("graph_peer.py", domain, args)
 }
 
 /// One resolution case: node name, namespace, `-r` rules, topic names, service names.

@@ -15,8 +15,7 @@ use hopf_wheelset::config::Config;
 use hopf_wheelset::flange_branch::Problem;
 use hopf_wheelset::params_file;
 use serde_json::Value;
-use std::process::{Command, Stdio};
-use std::sync::mpsc;
+use std::process::Command;
 
 /// Runs `monitor.py ARGS` on the node's domain; its JSON (panics with its stderr and the node's
 /// log on failure).
@@ -25,44 +24,7 @@ fn monitor(node: &NodeProc, args: &[&str]) -> Value {
 }
 
 fn monitor_in(domain: u16, args: &[&str]) -> Result<Value, String> {
-    let child = Command::new("bash")
-        .arg("-c")
-        .arg(r#". "$0" && exec python "$@""#)
-        .arg(root().join(".peer/env.sh"))
-        .arg(root().join("tests/peer/monitor.py"))
-        .arg("--timeout")
-        .arg(TIMEOUT.as_secs().to_string())
-        .args(args)
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start the rclpy peer");
-    let pid = child.id();
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        let _ = tx.send(child.wait_with_output());
-    });
-    let out = match rx.recv_timeout(TIMEOUT * 3) {
-        Ok(out) => out.unwrap(),
-        Err(_) => {
-            let _ = Command::new("kill").arg("-9").arg(pid.to_string()).status();
-            return Err(format!("monitor peer {args:?} did not exit"));
-        }
-    };
-    if !out.status.success() {
-        return Err(format!(
-            "monitor peer {args:?} failed: {}",
-            String::from_utf8_lossy(&out.stderr)
-        ));
-    }
-    serde_json::from_slice(&out.stdout).map_err(|e| {
-        format!(
-            "monitor peer {args:?} printed no JSON ({e}): {}",
-            String::from_utf8_lossy(&out.stdout)
-        )
-    })
+    peer_script_in("monitor.py", domain, args)
 }
 
 /// The configuration of a parameter file, through the ordinary loader.

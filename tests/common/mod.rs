@@ -155,7 +155,14 @@ pub fn peer(node: &NodeProc, args: &[&str]) -> Value {
 /// [`peer`] on `ROS_DOMAIN_ID` `domain`, with the failure as an error (for peers run from
 /// several threads at once, which cannot share the node's handle).
 pub fn peer_in(domain: u16, args: &[&str]) -> Result<Value, String> {
-    let script = root().join("tests/peer/peer.py");
+    peer_script_in("peer.py", domain, args)
+}
+
+/// Runs the rclpy peer script `tests/peer/SCRIPT ARGS` (`--timeout` [`TIMEOUT`] first) on
+/// `ROS_DOMAIN_ID` `domain`; its JSON, or the failure as an error naming the script.
+pub fn peer_script_in(script: &str, domain: u16, args: &[&str]) -> Result<Value, String> {
+    let name = script;
+    let script = root().join("tests/peer").join(script);
     let env_sh = root().join(".peer/env.sh");
     let child = Command::new("bash")
         .arg("-c")
@@ -185,18 +192,18 @@ pub fn peer_in(domain: u16, args: &[&str]) -> Result<Value, String> {
         Ok(out) => out.unwrap(),
         Err(_) => {
             let _ = Command::new("kill").arg("-9").arg(pid.to_string()).status();
-            return Err(format!("peer {args:?} did not exit"));
+            return Err(format!("{name} {args:?} did not exit"));
         }
     };
     if !out.status.success() {
         return Err(format!(
-            "peer {args:?} failed: {}",
+            "{name} {args:?} failed: {}",
             String::from_utf8_lossy(&out.stderr)
         ));
     }
     serde_json::from_slice(&out.stdout).map_err(|e| {
         format!(
-            "peer {args:?} printed no JSON ({e}): {}",
+            "{name} {args:?} printed no JSON ({e}): {}",
             String::from_utf8_lossy(&out.stdout)
         )
     })
