@@ -17,6 +17,7 @@ use serde_json::Value;
 use std::process::Command;
 
 /// `GoalStatus` codes (action_msgs/msg/GoalStatus).
+const ACCEPTED: u64 = 1;
 const EXECUTING: u64 = 2;
 const SUCCEEDED: u64 = 4;
 const CANCELED: u64 = 5;
@@ -289,16 +290,16 @@ fn two_clients_at_once_the_second_goal_waits_for_the_first() {
             .find(|s| u(&s["status"]) == code)
             .map(|s| f(&s["t"]))
     };
-    // (its ACCEPTED status is not asserted: the node publishes it on the status topic when it
-    // answers the goal, and rclpy drops a status that arrives before it has processed the goal
-    // response (no goal handle yet); the node publishes statuses on changes only, as rcl_action
-    // does, so the next one rclpy sees may be EXECUTING. The waiting itself is asserted next.)
+    // (the peer reads statuses from its own subscription to the status topic, not only from
+    // rclpy's goal handle, which drops a status array that arrives before the goal response)
+    let second_waited = st(second, ACCEPTED).expect("the second goal was seen ACCEPTED");
     let second_ran = st(second, EXECUTING).expect("the second goal executed");
     let first_done = st(first, SUCCEEDED).unwrap_or(f(&first["result_t"]));
     assert!(
         second_ran >= first_done - 0.1,
         "the second goal started at {second_ran} s, the first ended at {first_done} s"
     );
+    assert!(second_waited < second_ran, "{second:?}");
     // its feedback only once it ran
     assert!(!arr(&second["feedback"]).is_empty());
     // the same goal, the same chart

@@ -112,11 +112,43 @@ def make_goal(param, lo, hi, points, log):
     return g
 
 
+_WATCHES = {}
+
+
+class StatusWatch:
+    """Every goal's newest status on an action's status topic, by goal id.
+
+    rclpy's `ClientGoalHandle.status` drops a status array that arrives before the goal's
+    response (the client does not know the goal yet). A server that publishes no later status
+    (a goal that runs without a change, or ends at once) then leaves the handle UNKNOWN for good.
+    This subscription keeps every goal's status whatever the order; being transient-local
+    (the server's status QoS) it also gets the latest array if it joins late.
+    """
+
+    def __init__(self, node, action):
+        from action_msgs.msg import GoalStatusArray
+        self.latest = {}
+        node.create_subscription(GoalStatusArray, action + '/_action/status', self.on_status,
+                                 LATCHED)
+
+    def on_status(self, msg):
+        for s in msg.status_list:
+            self.latest[bytes(s.goal_info.goal_id.uuid)] = s.status
+
+    @staticmethod
+    def of(node, action):
+        key = (id(node), action)
+        if key not in _WATCHES:
+            _WATCHES[key] = StatusWatch(node, action)
+        return _WATCHES[key]
+
+
 class Run:
     """One goal's life as a client sees it."""
 
-    def __init__(self, node, client, t0):
+    def __init__(self, node, client, t0, action):
         self.node, self.client, self.t0 = node, client, t0
+        self.watch = StatusWatch.of(node, action)
         self.feedback, self.statuses = [], []
         self.handle = self.result = self.cancel = None
         self.result_future = self.cancel_future = None
@@ -135,7 +167,9 @@ class Run:
             self.cancel_sent = time.monotonic() - self.t0
 
     def status(self):
-        return self.handle.status if self.handle else None
+        if not self.handle:
+            return None
+        return self.watch.latest.get(bytes(self.handle.goal_id.uuid), self.handle.status)
 
     def record_status(self):
         s = self.status()
@@ -185,14 +219,15 @@ def cmd_goal(a):
     node = rclpy.create_node(a.name or 'chart_goal_peer')
     ex = SingleThreadedExecutor()
     ex.add_node(node)
-    client = ActionClient(node, StabilityChart, a.action or a.node + '/compute_stability_chart')
+    action = a.action or a.node + '/compute_stability_chart'
+    client = ActionClient(node, StabilityChart, action)
     if not client.wait_for_server(timeout_sec=a.timeout):
         fail('the action server did not appear')
     latched = []
     node.create_subscription(Chart, a.latched_topic or a.node + '/stability_chart', latched.append,
                              LATCHED)
     t0 = time.monotonic()
-    run = Run(node, client, t0)
+    run = Run(node, client, t0, action)
     run.cancel_phase = a.cancel_after_phase
     run.cancel_points = a.cancel_after_points
     if not send(ex, run, make_goal(a.param, a.lo, a.hi, a.points, a.log), a.timeout):
@@ -238,7 +273,7 @@ def cmd_bad(a):
     }
     out = {}
     for what, goal in cases.items():
-        run = Run(node, client, time.monotonic())
+        run = Run(node, client, time.monotonic(), a.node + "/compute_stability_chart")
         accepted = send(ex, run, goal, a.timeout)
         out[what] = {'accepted': accepted}
     # the reasons, from /rosout (the node logs each rejection as it answers)
@@ -262,7 +297,7 @@ def cmd_two(a):
         client = ActionClient(node, StabilityChart, a.node + '/compute_stability_chart')
         if not client.wait_for_server(timeout_sec=a.timeout):
             fail('the action server did not appear')
-        runs.append(Run(node, client, t0))
+        runs.append(Run(node, client, t0, a.node + '/compute_stability_chart'))
     goal = make_goal(a.param, a.lo, a.hi, a.points, a.log)
     futs = [r.client.send_goal_async(goal, feedback_callback=r.on_feedback) for r in runs]
     spin_until(ex, lambda: all(f.done() for f in futs), a.timeout, 'both goal responses')
@@ -293,7 +328,7 @@ def cmd_cancel_all(a):
     if not cancel.wait_for_service(timeout_sec=a.timeout):
         fail('the cancel service did not appear')
     t0 = time.monotonic()
-    runs = [Run(node, client, t0) for _ in range(a.n)]
+    runs = [Run(node, client, t0, a.node + '/compute_stability_chart') for _ in range(a.n)]
     for r in runs:
         if not send(ex, r, make_goal('p3', 1000.0, 1e4, 5, True), a.timeout):
             fail('a goal was rejected')
