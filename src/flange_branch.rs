@@ -85,6 +85,10 @@ impl fmt::Display for FlangeBranchError {
 
 impl std::error::Error for FlangeBranchError {}
 
+/// How often the flanged branch's start ([`Problem::branch`]) halves its amplitude when Newton fails from the
+/// first Lyapunov coefficient's guess (the smallest try is 1/32 of the first).
+pub const START_HALVINGS: u32 = 5;
+
 /// One periodic orbit of the flanged branch: the one orbit record ([`OrbitSummary`], built by
 /// [`OrbitSummary::new`]; its fields read through `Deref`, e.g. `point.speed`) and what the
 /// flange and the continuation add to it.
@@ -235,14 +239,21 @@ pub struct CriticalSpeeds {
     /// Linear critical speed V0 (m/s): the Hopf point.
     pub linear: f64,
     /// Nonlinear critical speed (m/s): the lowest speed with a stable periodic orbit on the
-    /// branch; `None` if the branch has no stable orbit.
+    /// branch; `None` if the branch has no stable orbit. That happens only for a subcritical
+    /// Hopf point (a supercritical one sets it to V0), and it means *not resolved*, not "no
+    /// bistability": every orbit computed, down to [`Self::branch_min_speed`], is unstable, and
+    /// the branch ended (see [`FlangeBranch::end`]; typically at V0 / `max_speed_ratio`) before
+    /// its fold. Raising `max_speed_ratio` follows it further.
     pub nonlinear: Option<f64>,
     /// What sets the nonlinear critical speed: `"hopf"`, `"fold"`, another special kind, or
-    /// `"branch_point"` for a computed orbit (`"point"`).
+    /// `"point"` for a computed orbit; `"unresolved"` when there is none (see
+    /// [`Self::nonlinear`]).
     pub nonlinear_from: String,
     /// `[nonlinear, linear]` (m/s) when the first is below the second: both the straight run
     /// and a hunting orbit are stable there.
     pub bistable_range: Option<[f64; 2]>,
+    /// The lowest forward speed of any orbit on the computed branch (m/s).
+    pub branch_min_speed: f64,
 }
 
 /// One flanged periodic-orbit problem.
@@ -466,6 +477,12 @@ impl<'a> Problem<'a> {
 
     /// The two starting orbits at a fifth and two fifths of the clearance (or ε = 0.02, 0.04
     /// without a flange), solved at fixed ε from the first Lyapunov coefficient's guess.
+    ///
+    /// Where that guess is too far off for Newton (a large |l1|: the branch bends back so
+    /// sharply that Γ0 + η0 ε² is nowhere near the orbit, e.g. p3 = 5e6 s⁻² on the worn
+    /// profile), the pair is tried again at half the amplitude, at most [`START_HALVINGS`]
+    /// times; the error of the first try is returned if none converges. A start that converges
+    /// at once is unchanged.
     fn start(&self, stats: &mut Stats) -> Result<(FlangePoint, FlangePoint), FlangeBranchError> {
         let h = self.hopf;
         let eps1 = if self.flange.is_none() {
@@ -473,6 +490,25 @@ impl<'a> Problem<'a> {
         } else {
             (0.2 * self.flange.d / h.lateral_amplitude_per_epsilon).min(0.02)
         };
+        let mut first_error = None;
+        for k in 0..=START_HALVINGS {
+            match self.start_at(eps1 / f64::from(1u32 << k), stats) {
+                Ok(pair) => return Ok(pair),
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                }
+            }
+        }
+        Err(first_error.expect("at least one try"))
+    }
+
+    /// The two starting orbits at ε = `eps1` and 2 `eps1`.
+    fn start_at(
+        &self,
+        eps1: f64,
+        stats: &mut Stats,
+    ) -> Result<(FlangePoint, FlangePoint), FlangeBranchError> {
+        let h = self.hopf;
         let a = self.at_epsilon(eps1, None, stats)?;
         let g2 = {
             let (s, t, g) = self.split(&a.u);
@@ -940,8 +976,14 @@ impl FlangeBranch {
         CriticalSpeeds {
             linear: v0,
             nonlinear: best.as_ref().map(|b| b.0),
-            nonlinear_from: best.map(|b| b.1).unwrap_or_else(|| "none".into()),
+            nonlinear_from: best.map(|b| b.1).unwrap_or_else(|| "unresolved".into()),
             bistable_range,
+            branch_min_speed: self
+                .points
+                .iter()
+                .map(|p| p.speed)
+                .chain(self.special_points.iter().map(|sp| sp.orbit.speed))
+                .fold(v0, f64::min),
         }
     }
 }
@@ -1010,11 +1052,18 @@ pub fn cli_report(cfg: &crate::config::Config, json: bool) -> Result<(), String>
             "nonlinear critical speed      {v:.9} m/s (set by: {})",
             c.nonlinear_from
         ),
-        None => println!("nonlinear critical speed      none: no stable orbit on the branch"),
+        None => println!(
+            "nonlinear critical speed      unresolved: every orbit of the (subcritical) branch down to {:.6} m/s is unstable; it ended ({:?}) before a fold (raise max_speed_ratio to follow it further)",
+            c.branch_min_speed, b.end
+        ),
     }
-    match c.bistable_range {
-        Some([lo, hi]) => println!("bistable range                {lo:.6} to {hi:.6} m/s"),
-        None => println!("bistable range                none"),
+    match (c.bistable_range, c.nonlinear) {
+        (Some([lo, hi]), _) => println!("bistable range                {lo:.6} to {hi:.6} m/s"),
+        (None, Some(_)) => println!("bistable range                none"),
+        (None, None) => println!(
+            "bistable range                unresolved (unstable orbits from {:.6} m/s up to V0)",
+            c.branch_min_speed
+        ),
     }
     for sp in &b.special_points {
         let o = &sp.orbit;

@@ -7,8 +7,10 @@
 //!
 //! **Regime** ([`regime`]): with `V0` the linear and `Vn` the nonlinear critical speed
 //! ([`CriticalSpeeds`]), `V < min(Vn, V0)` is [`Regime::Stable`], `Vn ≤ V < V0`
-//! [`Regime::Bistable`] and `V ≥ V0` [`Regime::Hunting`] (without a nonlinear critical speed,
-//! below V0 is stable).
+//! [`Regime::Bistable`] and `V ≥ V0` [`Regime::Hunting`]. Without a nonlinear critical speed
+//! (a subcritical Hopf point whose computed branch has no stable orbit: the branch ended, e.g.
+//! at V0 / `max_speed_ratio`, before its fold), below V0 is [`Regime::Unresolved`], not stable:
+//! unstable orbits exist there, and whether a stable one does is not known.
 //!
 //! **Interpolation.** The branch's orbits, in order along the branch, are the nodes: the Hopf
 //! point (amplitude 0, period T0), then the computed orbits with the located special points
@@ -47,16 +49,23 @@ pub enum Regime {
     Bistable,
     /// At or above V0: the straight run is unstable.
     Hunting,
+    /// Below V0 on a subcritical wheelset whose computed branch has no stable orbit (its
+    /// nonlinear critical speed is not resolved: the branch ended before its fold). The
+    /// straight run is linearly stable, but unstable hunting orbits exist, so a large enough
+    /// disturbance need not die out; whether a stable hunting orbit exists here is not known.
+    Unresolved,
 }
 
 /// The regime at forward speed `speed` (m/s, `≥ 0`) for the critical speeds `crit`.
 pub fn regime(speed: f64, crit: &CriticalSpeeds) -> Regime {
     if speed >= crit.linear {
         Regime::Hunting
-    } else if crit.nonlinear.is_some_and(|vn| speed >= vn) {
-        Regime::Bistable
     } else {
-        Regime::Stable
+        match crit.nonlinear {
+            Some(vn) if speed >= vn => Regime::Bistable,
+            Some(_) => Regime::Stable,
+            None => Regime::Unresolved,
+        }
     }
 }
 
@@ -95,7 +104,8 @@ pub struct HuntingState {
     /// here.
     pub stable_orbit: Option<OrbitEstimate>,
     /// In the bistable range: the smallest unstable orbit, the size of disturbance beyond which
-    /// hunting starts.
+    /// hunting starts. [`Regime::Unresolved`]: the smallest unstable orbit of the branch at
+    /// this speed (where the straight run's basin of attraction ends), if it reaches here.
     pub threshold: Option<OrbitEstimate>,
 }
 
@@ -373,7 +383,7 @@ impl Table {
                     .total_cmp(&b.lateral_amplitude.value)
             })
             .copied();
-        let threshold = if regime == Regime::Bistable {
+        let threshold = if matches!(regime, Regime::Bistable | Regime::Unresolved) {
             orbits
                 .iter()
                 .filter(|o| !o.stable)
@@ -476,6 +486,7 @@ mod tests {
             nonlinear: Some(2.5),
             nonlinear_from: "fold".into(),
             bistable_range: Some([2.5, 3.0]),
+            branch_min_speed: 2.5,
         };
         assert_eq!(regime(2.0, &c), Regime::Stable);
         assert_eq!(regime(2.5, &c), Regime::Bistable);
@@ -483,10 +494,13 @@ mod tests {
         assert_eq!(regime(3.0, &c), Regime::Hunting);
         let none = CriticalSpeeds {
             nonlinear: None,
+            nonlinear_from: "unresolved".into(),
             bistable_range: None,
             ..c.clone()
         };
-        assert_eq!(regime(2.9, &none), Regime::Stable);
+        // subcritical without a stable orbit on the branch: not "stable" below V0
+        assert_eq!(regime(2.9, &none), Regime::Unresolved);
+        assert_eq!(regime(0.1, &none), Regime::Unresolved);
         assert_eq!(regime(3.1, &none), Regime::Hunting);
         // a nonlinear critical speed above V0 (a stable orbit only further up): hunting from V0
         let above = CriticalSpeeds {

@@ -223,3 +223,99 @@ fn graded_mesh_resolves_a_stiff_sharp_flange_that_uniform_steps_do_not() {
     assert!((m(&uniform) - m(&reference)).abs() > 1e-3);
     assert!(graded.steps < 150, "{} steps", graded.steps);
 }
+
+/// A stiff cubic wheel term (p3 = 5e6 and 1e7 s⁻² on the worn profile): the branch bends back
+/// so sharply that the first Lyapunov coefficient's start guess is too far off for Newton; the
+/// start halves its amplitude and converges (before: "Newton iteration 9 left the domain").
+/// At p3 = 1e7 the fold lies below V0/3, where the default branch ends: the nonlinear critical
+/// speed is then *unresolved* (not "no bistability"), and the hunting table says so below V0
+/// instead of "stable". Continued to V0/10 the branch has the fold, and the fold-of-cycles
+/// curve (the extended system, continued in p3 from the fold located at 5e6: a second method)
+/// reaches the same fold at 1e7.
+#[test]
+fn a_branch_that_ends_before_its_fold_leaves_the_nonlinear_critical_speed_unresolved() {
+    use hopf_wheelset::chart::fold_curve::{
+        fold_curve, FoldCurveRequest, FoldCurveSettings, FoldStart,
+    };
+    use hopf_wheelset::hunting::{Regime, Table, MAX_ADDED, REFINE_TOLERANCE};
+    let mut p = load("params/flange_worn.yaml");
+    p.p3 = 1.0e7;
+    let h = hopf::analyse(&p).unwrap();
+    assert!(!h.supercritical);
+    let v0 = h.critical_speed;
+
+    // the default branch (to V0/3): every orbit unstable, ended at the speed bound
+    let short = branch(&p, &h, 100, 3.0);
+    let c = short.critical_speeds();
+    assert!(short.points.iter().all(|q| !q.stable));
+    assert_eq!(c.nonlinear, None);
+    assert_eq!(c.nonlinear_from, "unresolved");
+    assert!(c.bistable_range.is_none());
+    // it ended at the first orbit at or below V0/3 (steps of a few % in speed there)
+    assert!(
+        c.branch_min_speed <= v0 / 3.0 && c.branch_min_speed > 0.9 * v0 / 3.0,
+        "{}",
+        c.branch_min_speed
+    );
+    let prob = Problem::new(&p, &h, 100);
+    let t = Table::refined(&short, &prob, REFINE_TOLERANCE, MAX_ADDED).unwrap();
+    for v in [0.2, 1.5, 2.0, 3.0] {
+        let s = t.state(v);
+        assert_eq!(s.regime, Regime::Unresolved, "{v} m/s");
+        assert!(s.stable_orbit.is_none() && s.margin.is_none());
+        // where the branch reaches, its unstable orbit bounds the straight run's basin
+        assert_eq!(s.threshold.is_some(), v >= c.branch_min_speed, "{v} m/s");
+    }
+    assert_eq!(t.state(v0).regime, Regime::Hunting);
+
+    // to V0/10: the fold, far below V0/3, and bistable from it up to V0
+    let long = branch(&p, &h, 100, 10.0);
+    let c = long.critical_speeds();
+    assert_eq!(c.nonlinear_from, "fold");
+    let vn = c.nonlinear.unwrap();
+    assert!(vn < v0 / 3.0, "{vn}");
+    assert_eq!(c.bistable_range, Some([vn, v0]));
+    let t = Table::refined(
+        &long,
+        &Problem::new(&p, &h, 100),
+        REFINE_TOLERANCE,
+        MAX_ADDED,
+    )
+    .unwrap();
+    assert_eq!(t.state(2.0).regime, Regime::Bistable);
+    assert_eq!(t.state(0.99 * vn).regime, Regime::Stable);
+
+    // the fold curve in p3 from the fold at 5e6 (its start needs the halving) to 1e7
+    let mut p5 = p;
+    p5.p3 = 5.0e6;
+    let samples = [1.0e7];
+    let request = FoldCurveRequest {
+        parameter: "p3",
+        from: 5.0e6,
+        to: 1.0e7,
+        samples: &samples,
+    };
+    let s = FoldCurveSettings::default();
+    let curve = fold_curve(&p5, FoldStart::Params, &request, &s, &mut |_| {}, &|| false).unwrap();
+    let at = &curve.samples[0];
+    assert_eq!(at.parameter_value, 1.0e7);
+    // two methods at 100 base steps on differently graded meshes, each within the contact
+    // mesh's 6e-7 of the converged fold (docs/decisions/flange-mesh.md): 1.2e-6
+    eprintln!(
+        "p3 = 1e7: branch to V0/3 ends at {:.6} m/s unresolved; to V0/10 fold {vn:.12} m/s, fold curve {:.12} m/s (rel {:.1e})",
+        short.critical_speeds().branch_min_speed,
+        at.speed,
+        rel(at.speed, vn)
+    );
+    assert!(
+        rel(at.speed, vn) < 1.2e-6,
+        "curve {} vs branch {vn}",
+        at.speed
+    );
+    let fold = long
+        .special_points
+        .iter()
+        .find(|sp| sp.kind == SpecialKind::Fold)
+        .unwrap();
+    assert!(rel(at.period, fold.orbit.period) < 1.2e-6);
+}

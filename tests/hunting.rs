@@ -168,6 +168,7 @@ fn a_speed_ramp_gives_stable_bistable_hunting_in_order() {
                 assert!(v >= v0);
                 assert!(s.stable_orbit.is_some() && s.threshold.is_none(), "{v}");
             }
+            Regime::Unresolved => panic!("{v}: the worn profile's fold is on its branch"),
         }
         if seq.last() != Some(&s.regime) {
             seq.push(s.regime);

@@ -812,3 +812,103 @@ fn a_burst_of_ten_thousand_speeds_leaves_the_node_responsive_and_its_memory_flat
         node.log()
     );
 }
+
+/// A subcritical wheelset whose default branch (to V0/3) ends before its fold (p3 = 1e7 s⁻² on
+/// the worn profile; the fold is at 0.79 m/s, `tests/flange.rs`): `~/critical_speeds` says the
+/// nonlinear critical speed is unresolved, with a warning naming the branch's lowest speed;
+/// below V0 `~/hunting_state` is UNRESOLVED (not STABLE: unstable hunting orbits exist there),
+/// with the branch's unstable orbit as the threshold where the branch reaches, and
+/// `/diagnostics` WARNs in those words; at and above V0 it is HUNTING.
+#[test]
+fn an_unresolved_nonlinear_critical_speed_is_said_not_shown_as_stable() {
+    if !ready("ros_monitor_unresolved") {
+        return;
+    }
+    let (node, c) = monitored_node(77, &["-p", "p3:=1.0e7", "-p", "diagnostics_rate:=10.0"]);
+    assert_eq!(c["status"]["state"], 1, "{c}");
+    assert_eq!(c["has_nonlinear_critical_speed"], false, "{c}");
+    assert_eq!(c["nonlinear_from"], "unresolved", "{c}");
+    assert_eq!(c["bistable"], false, "{c}");
+    assert_eq!(c["end"], "max_speed_ratio", "{c}");
+    let v0 = fl(&c["linear_critical_speed"]);
+    // the core's branch: its lowest speed is in the node's warning
+    let mut cfg = load(WORN);
+    cfg.wheelset.p3 = 1.0e7;
+    let h = hopf_wheelset::hopf::analyse(&cfg.wheelset).unwrap();
+    let b = Problem::new(&cfg.wheelset, &h, cfg.branch.continuation_steps_per_period)
+        .branch(&cfg.branch)
+        .unwrap();
+    let lowest = b.critical_speeds().branch_min_speed;
+    let log = node.log();
+    assert!(
+        log.contains("nonlinear critical speed unresolved")
+            && log.contains(&format!("down to {lowest:.6} m/s")),
+        "{log}"
+    );
+    let out = monitor(
+        &node,
+        &[
+            "ramp",
+            "/hopf_wheelset",
+            "--v0",
+            &v0.to_string(),
+            "--from",
+            "0.2",
+            "--to",
+            "1.3",
+            "--steps",
+            "23",
+            "--period",
+            "0.1",
+            "--linger",
+            "0.5",
+        ],
+    );
+    let mut seen = Vec::new();
+    for s in out["states"].as_array().unwrap() {
+        let v = fl(&s["speed"]);
+        let regime = s["regime"].as_u64().unwrap();
+        let threshold = fl(&s["threshold_lateral_amplitude"]);
+        assert!(fl(&s["nonlinear_critical_speed"]).is_nan(), "{s}");
+        assert!(fl(&s["margin"]).is_nan(), "{s}");
+        if v < v0 {
+            assert_eq!(regime, 4, "UNRESOLVED below V0: {s}");
+            assert_eq!(s["has_orbit"], false, "{s}");
+            // the branch's unstable orbit where the branch reaches (not below its lowest speed)
+            assert_eq!(threshold.is_finite(), v >= lowest, "{s}");
+            if threshold.is_finite() {
+                assert!(threshold > 0.0, "{s}");
+            }
+        } else {
+            assert_eq!(regime, 2, "{s}");
+        }
+        if seen.last() != Some(&regime) {
+            seen.push(regime);
+        }
+    }
+    assert_eq!(seen, [4, 2], "regimes along the ramp");
+    let mut unresolved = 0;
+    for d in out["diagnostics"].as_array().unwrap() {
+        let st = &d["status"][0];
+        let Some(v) = value(st, "speed (m/s)").map(|v| v.parse::<f64>().unwrap()) else {
+            continue;
+        };
+        let (level, msg) = (
+            st["level"].as_u64().unwrap(),
+            st["message"].as_str().unwrap(),
+        );
+        if level == 3 {
+            continue;
+        }
+        if v < v0 {
+            assert_eq!(level, 1, "WARN, not OK: {st}");
+            assert!(msg.starts_with("unresolved: "), "{msg}");
+            assert!(msg.contains("raise max_speed_ratio"), "{msg}");
+            assert_eq!(value(st, "regime"), Some("unresolved"), "{st}");
+            unresolved += 1;
+        } else {
+            assert_eq!(level, 2, "{st}");
+        }
+    }
+    assert!(unresolved > 0, "no /diagnostics during the ramp below V0");
+}

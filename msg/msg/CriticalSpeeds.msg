@@ -11,9 +11,9 @@ uint32 parameters_revision          # parameter set (see HopfPoint)
 uint64 parameters_hash              # its hash (see HopfPoint)
 bool flange                         # flange_stiffness > 0: the branch is the flanged one
 float64 linear_critical_speed       # V0 (m/s)
-bool has_nonlinear_critical_speed   # false: no stable orbit on the branch (nonlinear_critical_speed NaN)
+bool has_nonlinear_critical_speed   # false: not resolved (nonlinear_critical_speed NaN): the Hopf point is subcritical and every orbit of the computed branch is unstable; it ended (see end) before its fold. Not "no bistability": raise max_speed_ratio to follow it further
 float64 nonlinear_critical_speed    # lowest speed with a stable periodic orbit (m/s); V0 for a supercritical Hopf point with no fold below it
-string nonlinear_from               # what sets it: hopf | fold | point (a computed orbit) | another special kind | none
+string nonlinear_from               # what sets it: hopf | fold | point (a computed orbit) | another special kind | unresolved
 bool bistable                       # nonlinear_critical_speed < V0: a bistable range exists
 float64 bistable_min_speed          # lower end of the bistable range (m/s; NaN when not bistable)
 float64 bistable_max_speed          # upper end (= V0, m/s; NaN when not bistable)

@@ -100,6 +100,14 @@ pub async fn compute_step(
                 m.branch_points,
                 table.as_ref().map_or(0, Table::len),
             ));
+            if !m.has_nonlinear_critical_speed {
+                log.warn(&format!(
+                    "parameter revision {}: nonlinear critical speed unresolved: the Hopf point is subcritical and every orbit of the branch down to {:.6} m/s is unstable (it ended: {}); ~/hunting_state says UNRESOLVED below V0; raise max_speed_ratio to follow the branch further",
+                    job.revision,
+                    b.critical_speeds().branch_min_speed,
+                    m.end
+                ));
+            }
             m
         }
         Err(e) => {

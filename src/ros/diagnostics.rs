@@ -117,11 +117,21 @@ fn words(s: &HuntingState, failed: Option<&str>, flange: bool) -> (u8, String) {
         ),
         HuntingState::STABLE => (
             DiagnosticStatus::OK,
-            format!(
-                "stable: {:.2} m/s below V0 = {v0:.3} m/s (no stable hunting orbit on the branch)",
-                v0 - v
-            ),
+            format!("stable: {:.2} m/s below V0 = {v0:.3} m/s", v0 - v),
         ),
+        HuntingState::UNRESOLVED => {
+            let mut m = format!(
+                "unresolved: {:.2} m/s below V0 = {v0:.3} m/s, linearly stable, but the branch is subcritical with no stable orbit as far as it was computed: whether a disturbance can start {hunting} here is not known (raise max_speed_ratio)",
+                v0 - v
+            );
+            if s.threshold_lateral_amplitude.is_finite() {
+                m += &format!(
+                    "; a lateral disturbance over {:.1} mm need not die out",
+                    s.threshold_lateral_amplitude * 1e3
+                );
+            }
+            (DiagnosticStatus::WARN, m)
+        }
         HuntingState::BISTABLE => {
             let mut m = format!(
                 "bistable: {hunting} possible after a disturbance, {:.2} m/s below V0",
@@ -173,6 +183,7 @@ fn values(s: &HuntingState, age: f64) -> Vec<KeyValue> {
         HuntingState::STABLE => "stable",
         HuntingState::BISTABLE => "bistable",
         HuntingState::HUNTING => "hunting",
+        HuntingState::UNRESOLVED => "unresolved",
         _ => "unknown",
     };
     vec![

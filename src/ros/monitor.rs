@@ -340,6 +340,7 @@ pub fn regime_code(r: Regime) -> u8 {
         Regime::Stable => HuntingState::STABLE,
         Regime::Bistable => HuntingState::BISTABLE,
         Regime::Hunting => HuntingState::HUNTING,
+        Regime::Unresolved => HuntingState::UNRESOLVED,
     }
 }
 

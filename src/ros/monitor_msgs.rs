@@ -212,6 +212,9 @@ impl HuntingState {
     pub const HUNTING: u8 = 2;
     /// No valid branch for the current revision.
     pub const UNKNOWN: u8 = 3;
+    /// Below V0, the nonlinear critical speed not resolved (a subcritical branch with no
+    /// stable orbit as far as it was computed): see [`crate::hunting::Regime::Unresolved`].
+    pub const UNRESOLVED: u8 = 4;
 }
 
 /// `std_msgs/Float64`.
