@@ -217,6 +217,32 @@ pub enum End {
     StepTooSmall(String),
 }
 
+impl End {
+    /// The end's name as the ROS message and the CLI give it: `max_speed_ratio`,
+    /// `max_lateral_amplitude`, `max_points` or `step_too_small`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::MaxSpeedRatio => "max_speed_ratio",
+            Self::MaxLateralAmplitude => "max_lateral_amplitude",
+            Self::MaxPoints => "max_points",
+            Self::StepTooSmall(_) => "step_too_small",
+        }
+    }
+
+    /// What a user can change to follow a branch that ended this way further (the setting's
+    /// name, for messages about an unresolved nonlinear critical speed).
+    pub fn advice(&self) -> &'static str {
+        match self {
+            Self::MaxSpeedRatio => "raise max_speed_ratio to follow the branch further",
+            Self::MaxLateralAmplitude => "raise max_lateral_amplitude to follow the branch further",
+            Self::MaxPoints => "raise continuation_max_points to follow the branch further",
+            Self::StepTooSmall(_) => {
+                "the continuation could not go on (its step fell below 1e-7); try a smaller continuation_step"
+            }
+        }
+    }
+}
+
 /// The flanged branch.
 #[derive(Debug, Clone, Serialize)]
 pub struct FlangeBranch {
@@ -242,8 +268,8 @@ pub struct CriticalSpeeds {
     /// branch; `None` if the branch has no stable orbit. That happens only for a subcritical
     /// Hopf point (a supercritical one sets it to V0), and it means *not resolved*, not "no
     /// bistability": every orbit computed, down to [`Self::branch_min_speed`], is unstable, and
-    /// the branch ended (see [`FlangeBranch::end`]; typically at V0 / `max_speed_ratio`) before
-    /// its fold. Raising `max_speed_ratio` follows it further.
+    /// the branch ended (see [`FlangeBranch::end`], typically at V0 / `max_speed_ratio`, and
+    /// [`End::advice`]) before any stable orbit was found.
     pub nonlinear: Option<f64>,
     /// What sets the nonlinear critical speed: `"hopf"`, `"fold"`, another special kind, or
     /// `"point"` for a computed orbit; `"unresolved"` when there is none (see
@@ -1053,8 +1079,10 @@ pub fn cli_report(cfg: &crate::config::Config, json: bool) -> Result<(), String>
             c.nonlinear_from
         ),
         None => println!(
-            "nonlinear critical speed      unresolved: every orbit of the (subcritical) branch down to {:.6} m/s is unstable; it ended ({:?}) before a fold (raise max_speed_ratio to follow it further)",
-            c.branch_min_speed, b.end
+            "nonlinear critical speed      unresolved: every orbit of the (subcritical) branch down to {:.6} m/s is unstable; it ended ({}) before any stable orbit ({})",
+            c.branch_min_speed,
+            b.end.name(),
+            b.end.advice()
         ),
     }
     match (c.bistable_range, c.nonlinear) {

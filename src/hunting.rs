@@ -10,7 +10,8 @@
 //! [`Regime::Bistable`] and `V ≥ V0` [`Regime::Hunting`]. Without a nonlinear critical speed
 //! (a subcritical Hopf point whose computed branch has no stable orbit: the branch ended, e.g.
 //! at V0 / `max_speed_ratio`, before its fold), below V0 is [`Regime::Unresolved`], not stable:
-//! unstable orbits exist there, and whether a stable one does is not known.
+//! unstable orbits exist there, and whether a stable one does is not known. The same holds
+//! between the branch's lowest speed and V0 when its only stable orbits are above V0.
 //!
 //! **Interpolation.** The branch's orbits, in order along the branch, are the nodes: the Hopf
 //! point (amplitude 0, period T0), then the computed orbits with the located special points
@@ -62,7 +63,11 @@ pub fn regime(speed: f64, crit: &CriticalSpeeds) -> Regime {
         Regime::Hunting
     } else {
         match crit.nonlinear {
-            Some(vn) if speed >= vn => Regime::Bistable,
+            Some(vn) if vn <= crit.linear && speed >= vn => Regime::Bistable,
+            Some(vn) if vn <= crit.linear => Regime::Stable,
+            // a stable orbit only above V0: below V0 the branch has only unstable orbits (down
+            // to its lowest speed, where it turned), so there it is as unresolved as without one
+            Some(_) if speed >= crit.branch_min_speed => Regime::Unresolved,
             Some(_) => Regime::Stable,
             None => Regime::Unresolved,
         }
@@ -506,9 +511,13 @@ mod tests {
         let above = CriticalSpeeds {
             nonlinear: Some(3.5),
             bistable_range: None,
+            branch_min_speed: 2.0,
             ..c
         };
         assert_eq!(regime(3.2, &above), Regime::Hunting);
-        assert_eq!(regime(2.9, &above), Regime::Stable);
+        // unstable orbits only, from the branch's lowest speed (2.0) to V0: unresolved there
+        assert_eq!(regime(2.9, &above), Regime::Unresolved);
+        assert_eq!(regime(2.0, &above), Regime::Unresolved);
+        assert_eq!(regime(1.9, &above), Regime::Stable);
     }
 }

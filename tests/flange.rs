@@ -319,3 +319,76 @@ fn a_branch_that_ends_before_its_fold_leaves_the_nonlinear_critical_speed_unreso
         .unwrap();
     assert!(rel(at.period, fold.orbit.period) < 1.2e-6);
 }
+
+/// The worn profile without its flange (p3 = 2e6 s⁻², strongly subcritical): Weber's sweep and
+/// the paper-model continuation fail at their first orbit (ε = 0.02 is already far out), the
+/// flanged-branch code's start halves its amplitude and follows the unstable orbits down to
+/// V0/3 (nothing bounds them: unresolved). Its orbits are checked against Weber's algorithm,
+/// an independent method, at small amplitude, where Weber's iteration converges.
+#[test]
+fn without_the_flange_the_halved_start_follows_the_unstable_orbits_weber_finds() {
+    use hopf_wheelset::weber;
+    let mut p = load("params/flange_worn.yaml");
+    p.flange_stiffness = 0.0;
+    let h = hopf::analyse(&p).unwrap();
+    assert!(!h.supercritical);
+    let b = branch(&p, &h, 100, 3.0);
+    assert!(b.points.iter().all(|q| !q.stable));
+    let c = b.critical_speeds();
+    assert_eq!(c.nonlinear, None);
+    assert_eq!(c.nonlinear_from, "unresolved");
+    assert!(c.branch_min_speed <= h.critical_speed / 3.0);
+    let ws = BranchSettings {
+        epsilon_max: 0.004,
+        epsilon_points: 4,
+        ..BranchSettings::default()
+    };
+    let wb = weber::sweep(&p, &h, &ws, ()).unwrap();
+    assert_eq!(wb.points.len(), 4);
+    // amplitude² grows linearly with V0 − V near onset, so the branch's amplitude at Weber's
+    // speed differs by rel = δV / (2 (V0 − V)) for a speed offset δV of the whole branch.
+    // Weber's sweep runs at 400 steps per period (steps_per_period). At 400 base steps the two
+    // methods solve the same discrete problem: δV is their tolerances' (Weber 1e-11, measured
+    // 3e-12 m/s), bound 1e-9·V0. At 100 base steps δV is the O(h⁵) discretisation error:
+    // measured 1.6e-6 m/s = 5e-7·V0, inside those steps' 9e-7 (config.rs).
+    let v0 = h.critical_speed;
+    let offsets = |base: usize| -> Vec<f64> {
+        let b = branch(&p, &h, base, 1.2);
+        let prob = Problem::new(&p, &h, base);
+        wb.points
+            .iter()
+            .map(|w| {
+                assert!(w.converged && !w.stable);
+                let orbits = prob.orbits_at_speed(&b, w.speed).unwrap();
+                let o = orbits
+                    .iter()
+                    .min_by(|a, b| {
+                        (a.lateral_amplitude - w.lateral_amplitude)
+                            .abs()
+                            .total_cmp(&(b.lateral_amplitude - w.lateral_amplitude).abs())
+                    })
+                    .unwrap();
+                assert!(!o.stable);
+                // the period is well conditioned: 100 steps give it to 3e-12 (config.rs),
+                // so this is Weber's own accuracy at its tolerance
+                assert!(
+                    rel(o.period, w.period) < 1e-6,
+                    "{} vs {}",
+                    o.period,
+                    w.period
+                );
+                let r = (o.lateral_amplitude - w.lateral_amplitude) / w.lateral_amplitude;
+                2.0 * r * (v0 - w.speed)
+            })
+            .collect()
+    };
+    let coarse = offsets(100);
+    let fine = offsets(400);
+    eprintln!(
+        "speed offsets of the branch from Weber's (m/s): 100 steps {coarse:?}, 400 steps {fine:?}"
+    );
+    for (c, f) in coarse.iter().zip(&fine) {
+        assert!(c.abs() < 9e-7 * v0, "{c}");
+        assert!(f.abs() < 1e-9 * v0, "{f} vs {c}");
+    }
+}

@@ -66,6 +66,7 @@ fn critical_speeds_and_the_flanged_get_orbit_match_the_core() {
     assert!(rel(f(&got["bistable_min_speed"]), f(&c["bistable_range"][0])) < 1e-14);
     assert!(rel(f(&got["bistable_max_speed"]), f(&c["bistable_range"][1])) < 1e-14);
     assert_eq!(got["branch_points"], want["points"]);
+    assert!(rel(f(&got["branch_min_speed"]), f(&c["branch_min_speed"])) < 1e-14);
     let (sp, wsp) = (
         got["special_points"].as_array().unwrap(),
         want["special_points"].as_array().unwrap(),
@@ -224,14 +225,34 @@ fn flange_parameters_are_refused_over_ros_and_the_node_keeps_serving() {
     );
     assert_eq!(r["orbits"].as_array().unwrap().len(), 2);
 
-    // a valid change: the flange off, republished for revision 1; get_orbit from the continued
-    // branch again (the paper's model)
+    // a valid change: the flange off, republished for revision 1 with revision 1's numbers.
+    // The flange-free worn profile (p3 = 2e6, strongly subcritical) has only unstable orbits
+    // down to V0/3: the nonlinear critical speed is unresolved, as the CLI says
     let got = peer(&node, &["set", "/hopf_wheelset", "flange_stiffness", "0.0"]);
     assert_eq!(got["results"][0]["successful"], true, "{got}");
     let c = monitor(&node, &["critical", "/hopf_wheelset", "--revision", "1"]);
     assert_eq!(c["flange"], false);
-    // the flange-free worn profile (p3 = 2e6, subcritical) has no bounded branch: the CLI fails
-    // the same way, and the topic says so for revision 1 instead of keeping revision 0's numbers
+    assert_eq!(c["status"]["state"], 1, "{c}");
+    let want = cli_args(&[
+        "critical-speeds",
+        "--json",
+        "--params",
+        WORN,
+        "-p",
+        "flange_stiffness=0",
+    ]);
+    let w = &want["critical_speeds"];
+    assert_eq!(c["has_nonlinear_critical_speed"], false, "{c}");
+    assert_eq!(c["nonlinear_from"], "unresolved", "{c}");
+    assert_eq!(w["nonlinear_from"], "unresolved", "{want}");
+    assert!(rel(f(&c["branch_min_speed"]), f(&w["branch_min_speed"])) < 1e-14);
+    assert_eq!(c["branch_points"], want["points"]);
+    // a second valid change whose branch fails (p3 = 1e9 without a flange: the start leaves
+    // the domain even at 1/32 of its amplitude): the CLI fails the same way, and the topic says
+    // so for revision 2 instead of keeping revision 1's numbers
+    let got = peer(&node, &["set", "/hopf_wheelset", "p3", "1.0e9"]);
+    assert_eq!(got["results"][0]["successful"], true, "{got}");
+    let c = monitor(&node, &["critical", "/hopf_wheelset", "--revision", "2"]);
     let (code, _, err) = {
         let o = Command::new(BIN)
             .args([
@@ -240,6 +261,8 @@ fn flange_parameters_are_refused_over_ros_and_the_node_keeps_serving() {
                 WORN,
                 "-p",
                 "flange_stiffness=0",
+                "-p",
+                "p3=1e9",
             ])
             .current_dir(root())
             .output()
@@ -256,10 +279,11 @@ fn flange_parameters_are_refused_over_ros_and_the_node_keeps_serving() {
     assert!(err.contains(reason), "`{reason}` vs the CLI's `{err}`");
     assert!(c["special_points"].as_array().unwrap().is_empty());
     assert_eq!(c["linear_critical_speed"], "nan");
+    assert_eq!(c["branch_min_speed"], "nan");
     let got = peer(&node, &["orbit", "/hopf_wheelset", "0@3.0"]);
     let r = &got["responses"][0];
     assert_eq!(r["source"], "continued_branch", "{r}");
-    assert_eq!(r["parameters_revision"], 1, "{r}");
+    assert_eq!(r["parameters_revision"], 2, "{r}");
 }
 
 // ---- issue 13: live monitoring ---------------------------------------------------------------
@@ -839,10 +863,12 @@ fn an_unresolved_nonlinear_critical_speed_is_said_not_shown_as_stable() {
         .branch(&cfg.branch)
         .unwrap();
     let lowest = b.critical_speeds().branch_min_speed;
+    assert!(rel(fl(&c["branch_min_speed"]), lowest) < 1e-14, "{c}");
     let log = node.log();
     assert!(
         log.contains("nonlinear critical speed unresolved")
-            && log.contains(&format!("down to {lowest:.6} m/s")),
+            && log.contains(&format!("down to {lowest:.6} m/s"))
+            && log.contains("raise max_speed_ratio"),
         "{log}"
     );
     let out = monitor(
@@ -903,7 +929,7 @@ fn an_unresolved_nonlinear_critical_speed_is_said_not_shown_as_stable() {
         if v < v0 {
             assert_eq!(level, 1, "WARN, not OK: {st}");
             assert!(msg.starts_with("unresolved: "), "{msg}");
-            assert!(msg.contains("raise max_speed_ratio"), "{msg}");
+            assert!(msg.contains("is not known"), "{msg}");
             assert_eq!(value(st, "regime"), Some("unresolved"), "{st}");
             unresolved += 1;
         } else {

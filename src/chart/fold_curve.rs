@@ -336,7 +336,7 @@ impl fmt::Display for FoldCurveError {
             }
             Self::NoFold { parameter_value } => write!(
                 f,
-                "no fold of cycles on the flanged branch at {parameter_value} to start from"
+                "no fold of cycles on the computed flanged branch at {parameter_value} to start from"
             ),
             Self::Hopf(e) => write!(f, "Hopf point: {e}"),
             Self::Branch(e) => write!(f, "flanged branch: {e}"),

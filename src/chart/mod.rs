@@ -213,7 +213,7 @@ impl fmt::Display for FoldCurveEnd {
                 "no_subcritical_sample: l1 < 0 at every sample, no fold of cycles is born in the range",
             ),
             Self::NoFold { parameter_values } => {
-                f.write_str("no_fold: the flanged branch has no fold of cycles at")?;
+                f.write_str("no_fold: no fold of cycles on the computed flanged branch at")?;
                 for v in parameter_values {
                     write!(f, " {}", Readable(*v))?;
                 }

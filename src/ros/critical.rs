@@ -93,19 +93,20 @@ pub async fn compute_step(
                 "parameter revision {}: critical speeds: V0 = {:.6} m/s, nonlinear {} (from {}), bistable {}, {} located points, {} orbits (hunting table of {} nodes), in {secs:.3} s",
                 job.revision,
                 m.linear_critical_speed,
-                if m.has_nonlinear_critical_speed { format!("{:.6} m/s", m.nonlinear_critical_speed) } else { "none".into() },
+                if m.has_nonlinear_critical_speed { format!("{:.6} m/s", m.nonlinear_critical_speed) } else { "unresolved".into() },
                 m.nonlinear_from,
-                if m.bistable { format!("{:.6} to {:.6} m/s", m.bistable_min_speed, m.bistable_max_speed) } else { "none".into() },
+                if m.bistable { format!("{:.6} to {:.6} m/s", m.bistable_min_speed, m.bistable_max_speed) } else if m.has_nonlinear_critical_speed { "none".into() } else { "unresolved".into() },
                 m.special_points.len(),
                 m.branch_points,
                 table.as_ref().map_or(0, Table::len),
             ));
             if !m.has_nonlinear_critical_speed {
                 log.warn(&format!(
-                    "parameter revision {}: nonlinear critical speed unresolved: the Hopf point is subcritical and every orbit of the branch down to {:.6} m/s is unstable (it ended: {}); ~/hunting_state says UNRESOLVED below V0; raise max_speed_ratio to follow the branch further",
+                    "parameter revision {}: nonlinear critical speed unresolved: the Hopf point is subcritical and every orbit of the branch down to {:.6} m/s is unstable (it ended: {}); ~/hunting_state says UNRESOLVED below V0; {}",
                     job.revision,
-                    b.critical_speeds().branch_min_speed,
-                    m.end
+                    m.branch_min_speed,
+                    m.end,
+                    b.end.advice()
                 ));
             }
             m

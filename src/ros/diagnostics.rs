@@ -1,7 +1,9 @@
 //! `/diagnostics` (`diagnostic_msgs/DiagnosticArray`): every `1/diagnostics_rate` seconds one
 //! `DiagnosticStatus` named after the node, for the latest valid forward speed:
 //! - **OK** below the nonlinear critical speed (the straight run is the only stable motion);
-//! - **WARN** in the bistable range (a disturbance can start hunting that does not die out);
+//! - **WARN** in the bistable range (a disturbance can start hunting that does not die out),
+//!   and below V0 when the nonlinear critical speed is unresolved (`UNRESOLVED`: unstable
+//!   hunting orbits exist, no stable one was found on the computed branch);
 //! - **ERROR** at or above V0 (the wheelset hunts), and when the branch failed;
 //! - **STALE** when no valid speed arrived for `speed_timeout` seconds, or no branch is
 //!   computed yet.
@@ -108,20 +110,21 @@ fn words(s: &HuntingState, failed: Option<&str>, flange: bool) -> (u8, String) {
     let (v, v0, vn) = (s.speed, s.linear_critical_speed, s.nonlinear_critical_speed);
     let hunting = if flange { "flange hunting" } else { "hunting" };
     match s.regime {
-        HuntingState::STABLE if vn.is_finite() => (
+        HuntingState::STABLE if vn.is_finite() && vn <= v0 => (
             DiagnosticStatus::OK,
             format!(
                 "stable: {:.2} m/s below the nonlinear critical speed {vn:.3} m/s",
                 vn - v
             ),
         ),
+        // (a stable orbit only above V0, and this speed below every orbit of the branch)
         HuntingState::STABLE => (
             DiagnosticStatus::OK,
             format!("stable: {:.2} m/s below V0 = {v0:.3} m/s", v0 - v),
         ),
         HuntingState::UNRESOLVED => {
             let mut m = format!(
-                "unresolved: {:.2} m/s below V0 = {v0:.3} m/s, linearly stable, but the branch is subcritical with no stable orbit as far as it was computed: whether a disturbance can start {hunting} here is not known (raise max_speed_ratio)",
+                "unresolved: {:.2} m/s below V0 = {v0:.3} m/s, linearly stable, but the branch is subcritical with no stable orbit as far as it was computed: whether a disturbance can start {hunting} here is not known (see ~/critical_speeds and /rosout)",
                 v0 - v
             );
             if s.threshold_lateral_amplitude.is_finite() {

@@ -80,11 +80,11 @@ pub struct CriticalSpeeds {
     pub flange: bool,
     /// V0 (m/s)
     pub linear_critical_speed: f64,
-    /// whether the branch has a stable orbit
+    /// whether the branch has a stable orbit (false: unresolved)
     pub has_nonlinear_critical_speed: bool,
     /// lowest speed with a stable orbit (m/s); NaN without one
     pub nonlinear_critical_speed: f64,
-    /// what sets it: hopf | fold | point | … | none
+    /// what sets it: hopf | fold | point | … | unresolved
     pub nonlinear_from: String,
     /// a bistable range exists
     pub bistable: bool,
@@ -98,6 +98,8 @@ pub struct CriticalSpeeds {
     pub branch_points: u32,
     /// why the branch ended
     pub end: String,
+    /// lowest speed of any orbit on the branch (m/s; NaN when failed)
+    pub branch_min_speed: f64,
     /// wall-clock time (s)
     pub compute_time: f64,
     /// VALID or FAILED
@@ -125,11 +127,10 @@ impl CriticalSpeeds {
             special_points: b.special_points.iter().map(LocatedPoint::from).collect(),
             branch_points: u32::try_from(b.points.len()).unwrap_or(u32::MAX),
             end: match &b.end {
-                crate::flange_branch::End::MaxSpeedRatio => "max_speed_ratio".into(),
-                crate::flange_branch::End::MaxLateralAmplitude => "max_lateral_amplitude".into(),
-                crate::flange_branch::End::MaxPoints => "max_points".into(),
                 crate::flange_branch::End::StepTooSmall(why) => format!("step_too_small: {why}"),
+                e => e.name().into(),
             },
+            branch_min_speed: c.branch_min_speed,
             compute_time,
             status: ResultStatus::valid(),
         }
@@ -152,6 +153,7 @@ impl CriticalSpeeds {
             special_points: Vec::new(),
             branch_points: 0,
             end: String::new(),
+            branch_min_speed: f64::NAN,
             compute_time,
             status: ResultStatus::failed(reason),
         }

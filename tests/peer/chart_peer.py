@@ -128,12 +128,18 @@ class StatusWatch:
     def __init__(self, node, action):
         from action_msgs.msg import GoalStatusArray
         self.latest = {}
+        self.history = {}  # goal id -> [(monotonic time, status)], a change at a time
         node.create_subscription(GoalStatusArray, action + '/_action/status', self.on_status,
                                  LATCHED)
 
     def on_status(self, msg):
+        now = time.monotonic()
         for s in msg.status_list:
-            self.latest[bytes(s.goal_info.goal_id.uuid)] = s.status
+            uuid = bytes(s.goal_info.goal_id.uuid)
+            self.latest[uuid] = s.status
+            h = self.history.setdefault(uuid, [])
+            if not h or h[-1][1] != s.status:
+                h.append((now, s.status))
 
     @staticmethod
     def of(node, action):
@@ -172,13 +178,22 @@ class Run:
         return self.watch.latest.get(bytes(self.handle.goal_id.uuid), self.handle.status)
 
     def record_status(self):
-        s = self.status()
+        """Polls rclpy's handle (used only if the watch never saw this goal)."""
+        s = self.handle.status if self.handle else None
         if s is not None and (not self.statuses or self.statuses[-1]['status'] != s):
             self.statuses.append({'t': time.monotonic() - self.t0, 'status': s})
 
+    def status_history(self):
+        """Every status change of this goal on the status topic, as it arrived."""
+        if self.handle:
+            h = self.watch.history.get(bytes(self.handle.goal_id.uuid))
+            if h:
+                return [{'t': t - self.t0, 'status': st} for t, st in h]
+        return self.statuses
+
     def report(self):
         out = {'accepted': bool(self.handle and self.handle.accepted), 'feedback': self.feedback,
-               'statuses': self.statuses}
+               'statuses': self.status_history()}
         if self.result is not None:
             out['status'] = self.result.status
             out['result'] = chart_dict(self.result.result)
