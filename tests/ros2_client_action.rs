@@ -179,11 +179,7 @@ async fn a3_a5_a_get_result_after_the_goal_ended_gets_the_kept_result() {
     );
     assert_eq!(u(&got["status"]), SUCCEEDED, "{got}");
     assert_eq!(got["result"]["status_text"], "late probe: done", "{got}");
-    let ended = arr(&got["statuses"])
-        .iter()
-        .find(|s| u(&s["status"]) == SUCCEEDED)
-        .map(|s| f(&s["t"]))
-        .expect("the status topic showed SUCCEEDED");
+    let ended = status_time(&got, SUCCEEDED).expect("the status topic showed SUCCEEDED");
     assert!(f(&got["result_t"]) > ended + 0.9, "{got}");
 }
 

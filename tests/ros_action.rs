@@ -284,17 +284,11 @@ fn two_clients_at_once_the_second_goal_waits_for_the_first() {
         (&runs[1], &runs[0])
     };
     // the second was accepted and waited (ACCEPTED) while the first ran, then executed
-    let st = |r: &Value, code: u64| {
-        arr(&r["statuses"])
-            .iter()
-            .find(|s| u(&s["status"]) == code)
-            .map(|s| f(&s["t"]))
-    };
     // (the peer reads statuses from its own subscription to the status topic, not only from
     // rclpy's goal handle, which drops a status array that arrives before the goal response)
-    let second_waited = st(second, ACCEPTED).expect("the second goal was seen ACCEPTED");
-    let second_ran = st(second, EXECUTING).expect("the second goal executed");
-    let first_done = st(first, SUCCEEDED).unwrap_or(f(&first["result_t"]));
+    let second_waited = status_time(second, ACCEPTED).expect("the second goal was seen ACCEPTED");
+    let second_ran = status_time(second, EXECUTING).expect("the second goal executed");
+    let first_done = status_time(first, SUCCEEDED).unwrap_or(f(&first["result_t"]));
     assert!(
         second_ran >= first_done - 0.1,
         "the second goal started at {second_ran} s, the first ended at {first_done} s"
@@ -336,11 +330,7 @@ fn a_late_get_result_gets_the_kept_result() {
     assert_eq!(r["complete"], Value::Bool(true));
     assert_eq!(arr(&r["points"]).len(), 2);
     // the GetResult went out after the goal had ended (a second after its terminal status)
-    let ended = arr(&got["statuses"])
-        .iter()
-        .find(|s| u(&s["status"]) == SUCCEEDED)
-        .map(|s| f(&s["t"]))
-        .expect("the status topic showed SUCCEEDED");
+    let ended = status_time(&got, SUCCEEDED).expect("the status topic showed SUCCEEDED");
     assert!(f(&got["result_t"]) > ended + 0.9, "{got}");
 }
 

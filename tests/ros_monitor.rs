@@ -253,27 +253,21 @@ fn flange_parameters_are_refused_over_ros_and_the_node_keeps_serving() {
     let got = peer(&node, &["set", "/hopf_wheelset", "p3", "1.0e9"]);
     assert_eq!(got["results"][0]["successful"], true, "{got}");
     let c = monitor(&node, &["critical", "/hopf_wheelset", "--revision", "2"]);
-    let (code, _, err) = {
-        let o = Command::new(BIN)
-            .args([
-                "critical-speeds",
-                "--params",
-                WORN,
-                "-p",
-                "flange_stiffness=0",
-                "-p",
-                "p3=1e9",
-            ])
-            .current_dir(root())
-            .output()
-            .unwrap();
-        (
-            o.status.code(),
-            (),
-            String::from_utf8_lossy(&o.stderr).to_string(),
-        )
-    };
-    assert_eq!(code, Some(2), "{err}");
+    let o = Command::new(BIN)
+        .args([
+            "critical-speeds",
+            "--params",
+            WORN,
+            "-p",
+            "flange_stiffness=0",
+            "-p",
+            "p3=1e9",
+        ])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
     assert_eq!(c["status"]["state"], 2, "{c}");
     let reason = c["status"]["reason"].as_str().unwrap();
     assert!(err.contains(reason), "`{reason}` vs the CLI's `{err}`");

@@ -122,32 +122,22 @@ fn words(s: &HuntingState, failed: Option<&str>, flange: bool) -> (u8, String) {
             DiagnosticStatus::OK,
             format!("stable: {:.2} m/s below V0 = {v0:.3} m/s", v0 - v),
         ),
-        HuntingState::UNRESOLVED => {
-            let mut m = format!(
-                "unresolved: {:.2} m/s below V0 = {v0:.3} m/s, linearly stable, but the branch is subcritical with no stable orbit as far as it was computed: whether a disturbance can start {hunting} here is not known (see ~/critical_speeds and /rosout)",
-                v0 - v
-            );
-            if s.threshold_lateral_amplitude.is_finite() {
-                m += &format!(
-                    "; a lateral disturbance over {:.1} mm need not die out",
-                    s.threshold_lateral_amplitude * 1e3
-                );
-            }
-            (DiagnosticStatus::WARN, m)
-        }
-        HuntingState::BISTABLE => {
-            let mut m = format!(
-                "bistable: {hunting} possible after a disturbance, {:.2} m/s below V0",
-                v0 - v
-            );
-            if s.threshold_lateral_amplitude.is_finite() {
-                m += &format!(
-                    " (a lateral disturbance over {:.1} mm starts it)",
-                    s.threshold_lateral_amplitude * 1e3
-                );
-            }
-            (DiagnosticStatus::WARN, m)
-        }
+        HuntingState::UNRESOLVED => (
+            DiagnosticStatus::WARN,
+            format!(
+                "unresolved: {:.2} m/s below V0 = {v0:.3} m/s, linearly stable, but the branch is subcritical with no stable orbit as far as it was computed: whether a disturbance can start {hunting} here is not known (see ~/critical_speeds and /rosout){}",
+                v0 - v,
+                threshold(s, "; a lateral disturbance over ", " mm need not die out")
+            ),
+        ),
+        HuntingState::BISTABLE => (
+            DiagnosticStatus::WARN,
+            format!(
+                "bistable: {hunting} possible after a disturbance, {:.2} m/s below V0{}",
+                v0 - v,
+                threshold(s, " (a lateral disturbance over ", " mm starts it)")
+            ),
+        ),
         HuntingState::HUNTING if s.has_orbit => (
             DiagnosticStatus::ERROR,
             format!(
@@ -177,6 +167,16 @@ fn words(s: &HuntingState, failed: Option<&str>, flange: bool) -> (u8, String) {
                 "unknown: no branch computed yet".to_string(),
             ),
         },
+    }
+}
+
+/// `before` + the threshold disturbance (mm, one decimal) + `after`, or nothing without one.
+fn threshold(s: &HuntingState, before: &str, after: &str) -> String {
+    let mm = s.threshold_lateral_amplitude * 1e3;
+    if mm.is_finite() {
+        format!("{before}{mm:.1}{after}")
+    } else {
+        String::new()
     }
 }
 

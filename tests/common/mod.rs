@@ -274,6 +274,22 @@ pub fn f(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
 }
 
+/// When a goal run of `tests/peer/chart_peer.py` (its JSON `statuses`: `{t, status}` in order
+/// of arrival) first showed GoalStatus `code`, in the peer's seconds; `None` if it never did.
+pub fn status_time(run: &Value, code: u64) -> Option<f64> {
+    run["statuses"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no statuses in {run}"))
+        .iter()
+        .find(|s| {
+            s["status"]
+                .as_u64()
+                .unwrap_or_else(|| panic!("not a status: {s}"))
+                == code
+        })
+        .map(|s| f(&s["t"]))
+}
+
 impl NodeProc {
     /// The node's process id.
     pub fn pid(&self) -> u32 {
