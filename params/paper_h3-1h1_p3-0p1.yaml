@@ -29,6 +29,7 @@
     max_speed_ratio: 3.0  # continuation ends at this V/V0 [1]
     max_lateral_amplitude: 5.0  # continuation ends at this max|z| (z = y/b) [1]
     continuation_steps_per_period: 100  # Radau IIA steps per period along the continued branch [1]
+    accuracy_tolerance: 1e-8  # relative accuracy asked of each located point (speed; refined up to x16) [1]
     continuation_step: 0.02  # initial pseudo-arclength step (scaled unknowns) [1]
     continuation_max_points: 2000  # cap on the number of continuation points [1]
     branch_method: 0  # 0 = Weber's algorithm (paper), 1 = continuation [1]

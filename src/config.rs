@@ -165,6 +165,11 @@ pub struct BranchSettings {
     /// periods to 3e-12 (relative), 400 steps to 8e-10. Orbits served at a requested speed are
     /// re-solved from this branch with `steps_per_period`.
     pub continuation_steps_per_period: usize,
+    /// Relative accuracy asked of every located point of the flanged branch (its fold, its
+    /// multiplier crossings; dimensionless): each is re-located on its own mesh refined ×1, ×2,
+    /// ×4 and, while the error estimate of its speed exceeds this times the speed, once more
+    /// twice as fine, up to ×16 (`docs/decisions/engine.md`, S12).
+    pub accuracy_tolerance: f64,
     /// Forward speed of the simulated time series (m/s).
     pub simulation_speed: f64,
     /// Length of the simulated time series (s).
@@ -200,6 +205,7 @@ impl Default for BranchSettings {
             weber_max_iterations: 200,
             steps_per_period: 400,
             continuation_steps_per_period: 100,
+            accuracy_tolerance: 1e-8,
             simulation_speed: 3.3,
             simulation_duration: 60.0,
             simulation_samples: 600,
@@ -663,6 +669,18 @@ pub const PARAMS: &[ParamSpec] = &[
         "",
         count_slot,
         "Radau IIA steps per period along the continued branch"
+    ),
+    setting!(
+        accuracy_tolerance,
+        "1",
+        Double,
+        Rule::Real {
+            min: Bound::Inclusive(1e-11),
+            max: Bound::Inclusive(1e-2)
+        },
+        "a relative accuracy from 1e-11 (what one solve resolves) to 1e-2",
+        real,
+        "relative accuracy asked of each located point (speed; refined up to x16)"
     ),
     setting!(
         continuation_step,

@@ -30,6 +30,7 @@
 
 use crate::config::BranchSettings;
 use crate::engine;
+use crate::engine::accuracy::Estimate;
 use crate::engine::roots::{self, Sample, Tolerances};
 use crate::engine::step::{self, PredictorOrder, SLOW_NEWTON};
 use crate::hopf::HopfPoint;
@@ -47,8 +48,17 @@ use num_complex::Complex64 as C64;
 use serde::Serialize;
 use std::fmt;
 
+mod confirm;
+
+use confirm::Family;
+pub use confirm::{FOLD_MULTIPLIER_TOLERANCE, LEVELS, MAX_FACTOR, RELATIVE_FLOOR};
+
 type V6 = SVector<f64, 6>;
 type J56 = SMatrix<f64, 5, 6>;
+
+/// The relative error stated for the Hopf point's speed V0: it solves the eigenvalue condition
+/// of the Jacobian, a closed form, by Newton to round-off (`hopf::analyse`).
+pub const HOPF_RELATIVE_ERROR: f64 = 1e-12;
 
 /// Most Newton iterations per solve.
 const MAX_ITERATIONS: usize = 12;
@@ -186,14 +196,28 @@ impl SpecialKind {
     }
 }
 
-/// A special point located on the branch.
-#[derive(Debug, Clone, Serialize)]
+/// A special point located on the branch and confirmed on refined meshes.
+///
+/// Serialised with the digits its estimates support: `speed`, `period`, `lateral_amplitude_m`
+/// as [`Estimate`]s, the penetration to the amplitude's digits, the multipliers and the test
+/// function of the orbit on the branch's mesh, and no orbit record (whose speed carries that
+/// mesh's error).
+#[derive(Debug, Clone)]
 pub struct LocatedPoint {
     /// What happens there.
     pub kind: SpecialKind,
     /// Index in the branch of the point after it.
     pub index: usize,
-    /// The orbit at the special point (speed, period, amplitudes, multipliers).
+    /// Forward speed there (m/s) with its error estimate: the point re-located on its own mesh
+    /// refined ×1, ×2, ×4 ([`LEVELS`]) and extrapolated ([`crate::engine::accuracy`]).
+    pub speed: Estimate,
+    /// Period there (s), estimated the same way.
+    pub period: Estimate,
+    /// max|y| there (m), estimated the same way.
+    pub lateral_amplitude_m: Estimate,
+    /// The orbit at the special point as located on the branch's own discretisation (its
+    /// amplitudes, multipliers and shape; its speed and period carry that mesh's error, which
+    /// [`Self::speed`] and [`Self::period`] state and remove).
     pub orbit: FlangePoint,
     /// The test function there (zero up to the location's accuracy).
     pub test_function: f64,
@@ -202,10 +226,91 @@ pub struct LocatedPoint {
     pub bisection_speed: Option<f64>,
     /// How it was located.
     pub located_by: LocatedBy,
-    /// Sections solved to locate it.
+    /// Sections solved to locate it (on the branch's mesh and the refined levels).
     pub sections: usize,
+    /// The finest refinement factor of the levels (4 unless the tolerance asked for more).
+    pub refinement: usize,
+    /// Its speed's error estimate is within the branch's `accuracy_tolerance` (false only when
+    /// [`MAX_FACTOR`] did not suffice).
+    pub within_tolerance: bool,
     /// Stability of the branch after it (towards `index`).
     pub stable_after: bool,
+}
+
+impl LocatedPoint {
+    /// The flange penetration `max(max|y| − clearance, 0)` (m) of the estimated amplitude, to
+    /// the amplitude's digits.
+    pub fn penetration_shown(&self) -> f64 {
+        let amp = &self.lateral_amplitude_m;
+        let clearance = self.orbit.lateral_amplitude_m - self.orbit.flange_penetration_m;
+        let pen = if self.orbit.flange_penetration_m > 0.0 {
+            (amp.value - clearance).max(0.0)
+        } else {
+            0.0
+        };
+        crate::engine::accuracy::round_to(pen, amp.decimals())
+    }
+
+    /// [`Self::bisection_speed`] (m/s) to the digits of the branch's mesh, on which it is found
+    /// (its error is that of the coarsest level, `|levels[0] − value|` of [`Self::speed`]).
+    pub fn bisection_shown(&self) -> Option<f64> {
+        let coarse = (self.speed.levels[0] - self.speed.value).abs();
+        let d = crate::engine::accuracy::decimals(coarse.max(self.speed.error));
+        self.bisection_speed
+            .map(|v| crate::engine::accuracy::round_to(v, d))
+    }
+}
+
+impl Serialize for LocatedPoint {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let amp = &self.lateral_amplitude_m;
+        let penetration = self.penetration_shown();
+        let bisection = self.bisection_shown();
+        let mut st = s.serialize_struct("LocatedPoint", 16)?;
+        st.serialize_field("kind", &self.kind)?;
+        st.serialize_field("index", &self.index)?;
+        st.serialize_field("speed", &self.speed)?;
+        st.serialize_field("period", &self.period)?;
+        st.serialize_field("lateral_amplitude_m", amp)?;
+        st.serialize_field("flange_penetration_m", &penetration)?;
+        st.serialize_field("yaw_amplitude", &self.orbit.yaw_amplitude)?;
+        st.serialize_field(
+            "floquet_multiplier",
+            &Multiplier(self.orbit.floquet_multiplier),
+        )?;
+        st.serialize_field("multipliers", &Multipliers(self.orbit.multipliers))?;
+        st.serialize_field("test_function", &self.test_function)?;
+        st.serialize_field("bisection_speed", &bisection)?;
+        st.serialize_field("located_by", &self.located_by)?;
+        st.serialize_field("refinement", &self.refinement)?;
+        st.serialize_field("within_tolerance", &self.within_tolerance)?;
+        st.serialize_field("sections", &self.sections)?;
+        st.serialize_field("stable_after", &self.stable_after)?;
+        st.end()
+    }
+}
+
+/// The multiplier as the orbit records serialise it.
+#[derive(Serialize)]
+struct Multiplier(#[serde(serialize_with = "crate::hopf::serialize_multiplier")] C64);
+
+/// The four multipliers as the orbit records serialise them.
+#[derive(Serialize)]
+struct Multipliers(#[serde(serialize_with = "crate::hopf::serialize_complex4")] [C64; 4]);
+
+/// A sign change of a test function that did not survive the confirmation on refined meshes
+/// ([`LocatedPoint::speed`]): not a special point, and not reported as one.
+#[derive(Debug, Clone, Serialize)]
+pub struct Discarded {
+    /// What it looked like.
+    pub kind: SpecialKind,
+    /// Index in the branch of the orbit after it.
+    pub index: usize,
+    /// Its speed on the branch's mesh (m/s), to the digits of that mesh.
+    pub speed: f64,
+    /// Which condition failed.
+    pub reason: String,
 }
 
 /// How a special point was located.
@@ -269,8 +374,10 @@ pub struct FlangeBranch {
     pub hopf: HopfPoint,
     /// The orbits in order along the branch, from the Hopf point.
     pub points: Vec<FlangePoint>,
-    /// Located folds and multiplier crossings.
+    /// Located folds and multiplier crossings, each confirmed on refined meshes.
     pub special_points: Vec<LocatedPoint>,
+    /// Sign changes that were not confirmed (see [`Discarded`]).
+    pub discarded: Vec<Discarded>,
     /// Why it stopped.
     pub end: End,
     /// Integrator work.
@@ -278,8 +385,11 @@ pub struct FlangeBranch {
     pub stats: Stats,
 }
 
-/// The critical speeds of a branch.
-#[derive(Debug, Clone, Serialize)]
+/// The critical speeds of a branch. Serialised with the digits their error estimates support
+/// (V0 to [`HOPF_RELATIVE_ERROR`]; the nonlinear one, the bistable range's lower end and a
+/// branch minimum equal to it to [`Self::nonlinear_error`]; without an estimate, a computed
+/// orbit's speed, to the 1e-6 relative of the branch's default mesh), with the errors.
+#[derive(Debug, Clone)]
 pub struct CriticalSpeeds {
     /// Linear critical speed V0 (m/s): the Hopf point.
     pub linear: f64,
@@ -290,6 +400,11 @@ pub struct CriticalSpeeds {
     /// the branch ended (see [`FlangeBranch::end`], typically at V0 / `max_speed_ratio`, and
     /// [`End::advice`]) before any stable orbit was found.
     pub nonlinear: Option<f64>,
+    /// The error estimate of [`Self::nonlinear`] (m/s) when a located point sets it (its
+    /// [`LocatedPoint::speed`]) or the Hopf point does ([`HOPF_RELATIVE_ERROR`] of V0); `None`
+    /// when a computed orbit sets it (its speed is that of a continuation step, not a located
+    /// point) or there is none.
+    pub nonlinear_error: Option<f64>,
     /// What sets the nonlinear critical speed: `"hopf"`, `"fold"`, another special kind, or
     /// `"point"` for a computed orbit; `"unresolved"` when there is none (see
     /// [`Self::nonlinear`]).
@@ -299,6 +414,44 @@ pub struct CriticalSpeeds {
     pub bistable_range: Option<[f64; 2]>,
     /// The lowest forward speed of any orbit on the computed branch (m/s).
     pub branch_min_speed: f64,
+}
+
+impl CriticalSpeeds {
+    /// The same speeds rounded to the digits their errors support (what the outputs show): V0 to
+    /// [`HOPF_RELATIVE_ERROR`], the nonlinear one, the bistable range's lower end and the branch
+    /// minimum to [`Self::nonlinear_error`] (to 1e-6 relative without one: a computed orbit's
+    /// speed on the default mesh), the error rounded up to one significant digit.
+    pub fn shown(&self) -> CriticalSpeeds {
+        use crate::engine::accuracy::{decimals, round_error, round_to};
+        let v0 = |v: f64| round_to(v, decimals(HOPF_RELATIVE_ERROR * self.linear));
+        let error = self.nonlinear_error.unwrap_or(1e-6 * self.linear);
+        let shown = |v: f64| round_to(v, decimals(error));
+        CriticalSpeeds {
+            linear: v0(self.linear),
+            nonlinear: self.nonlinear.map(shown),
+            nonlinear_error: self.nonlinear_error.map(round_error),
+            nonlinear_from: self.nonlinear_from.clone(),
+            bistable_range: self.bistable_range.map(|[lo, hi]| [shown(lo), v0(hi)]),
+            branch_min_speed: shown(self.branch_min_speed),
+        }
+    }
+}
+
+impl Serialize for CriticalSpeeds {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let c = self.shown();
+        let v0_error = crate::engine::accuracy::round_error(HOPF_RELATIVE_ERROR * self.linear);
+        let mut st = s.serialize_struct("CriticalSpeeds", 7)?;
+        st.serialize_field("linear", &c.linear)?;
+        st.serialize_field("linear_error", &v0_error)?;
+        st.serialize_field("nonlinear", &c.nonlinear)?;
+        st.serialize_field("nonlinear_error", &c.nonlinear_error)?;
+        st.serialize_field("nonlinear_from", &c.nonlinear_from)?;
+        st.serialize_field("bistable_range", &c.bistable_range)?;
+        st.serialize_field("branch_min_speed", &c.branch_min_speed)?;
+        st.end()
+    }
 }
 
 /// One flanged periodic-orbit problem.
@@ -381,12 +534,14 @@ impl<'a> Problem<'a> {
     }
 
     /// Newton on closure + phase + `constraint` with the mesh fixed: the one corrector
-    /// ([`periodic::correct`]) and its convergence rule, at most [`MAX_ITERATIONS`].
+    /// ([`periodic::correct`]) and its convergence rule, at most [`MAX_ITERATIONS`]; with
+    /// `polish`, the last update applied and evaluated once more.
     fn correct(
         &self,
         v: V6,
         constraint: &Constraint,
         mesh: &Mesh,
+        polish: bool,
         stats: &mut Stats,
     ) -> Result<(V6, usize, Eval, f64), FlangeBranchError> {
         let problem = self.orbit_problem(mesh);
@@ -396,15 +551,27 @@ impl<'a> Problem<'a> {
         };
         let mut extrema = Extrema::default();
         let u0 = DVector::from_column_slice(v.as_slice());
-        let sol = periodic::correct(
-            &problem,
-            u0,
-            &[k],
-            MAX_ITERATIONS,
-            Some(&mut extrema),
-            stats,
-        )
-        .map_err(FlangeBranchError::Corrector)?;
+        let ks = [k];
+        let sol = periodic::correct(&problem, u0, &ks, MAX_ITERATIONS, Some(&mut extrema), stats)
+            .map_err(FlangeBranchError::Corrector)?;
+        // with `polish` (the sections of the location and of its confirmation): the corrector
+        // accepts an iterate whose next update is below 1e-9 relative; that update, computed at
+        // the accepted point, takes it to round-off (quadratic convergence). The point is
+        // evaluated once more there, so that its test functions, tangent and multipliers are
+        // those of the unknowns it reports (they are sensitive near a fold: 1e-9 in u moved the
+        // tangent's Γ component by 2e-7 there); if that one iteration is not accepted, the
+        // accepted iterate stays. The branch's own steps keep the accepted iterate.
+        let iterations = sol.iterations;
+        let (sol, extrema) = if polish {
+            let mut polished = Extrema::default();
+            let u = &sol.u + &sol.update;
+            match periodic::correct(&problem, u, &ks, 1, Some(&mut polished), stats) {
+                Ok(again) => (again, polished),
+                Err(_) => (sol, extrema),
+            }
+        } else {
+            (sol, extrema)
+        };
         let ev = Eval {
             j: J56::from_column_slice(sol.eval.jacobian.as_slice()),
             phi: sol.eval.monodromy,
@@ -413,7 +580,7 @@ impl<'a> Problem<'a> {
         };
         Ok((
             V6::from_column_slice(sol.u.as_slice()),
-            sol.iterations,
+            iterations,
             ev,
             sol.closure,
         ))
@@ -429,12 +596,12 @@ impl<'a> Problem<'a> {
         mesh: &Mesh,
         stats: &mut Stats,
     ) -> Result<(V6, usize, Eval, f64, Mesh), FlangeBranchError> {
-        let (v, it, ev, res) = self.correct(v, constraint, mesh, stats)?;
+        let (v, it, ev, res) = self.correct(v, constraint, mesh, false, stats)?;
         let own = Mesh::graded(&self.flange, &ev.nodes, &self.spec);
         if own == *mesh {
             return Ok((v, it, ev, res, own));
         }
-        let (v2, it2, ev2, res2) = self.correct(v, constraint, &own, stats)?;
+        let (v2, it2, ev2, res2) = self.correct(v, constraint, &own, false, stats)?;
         Ok((v2, it + it2, ev2, res2, own))
     }
 
@@ -509,7 +676,8 @@ impl<'a> Problem<'a> {
         let mut c = V6::zeros();
         c.fixed_rows_mut::<4>(0).copy_from(&(h.p * self.scale));
         let mesh = Mesh::Uniform(self.spec.base);
-        let (v, it, ev, res) = self.correct(u0, &Constraint { c, value: eps }, &mesh, stats)?;
+        let constraint = Constraint { c, value: eps };
+        let (v, it, ev, res) = self.correct(u0, &constraint, &mesh, false, stats)?;
         let mut t0 = V6::zeros();
         t0.fixed_rows_mut::<4>(0).copy_from(&h.p);
         let t = Self::tangent(&ev.j, &t0).ok_or(FlangeBranchError::SingularTangent {
@@ -566,9 +734,11 @@ impl<'a> Problem<'a> {
     fn locate_all(
         &self,
         points: &[FlangePoint],
+        tolerance: f64,
         stats: &mut Stats,
-    ) -> Result<Vec<LocatedPoint>, FlangeBranchError> {
+    ) -> Result<(Vec<LocatedPoint>, Vec<Discarded>), FlangeBranchError> {
         let mut special = Vec::new();
+        let mut discarded = Vec::new();
         for i in 1..points.len() {
             let (pa, pb) = (&points[i - 1], &points[i]);
             let (ta, tb) = (pa.tests(), pb.tests());
@@ -595,11 +765,15 @@ impl<'a> Problem<'a> {
             // point (a change of mesh can make one); it is dropped
             for (hit, kind, k) in kinds {
                 if hit {
-                    special.extend(self.locate(pa, pb, kind, k, i, stats)?);
+                    match self.locate((pa, pb), (kind, k, i), tolerance, stats)? {
+                        Some(Ok(p)) => special.push(p),
+                        Some(Err(d)) => discarded.push(d),
+                        None => {}
+                    }
                 }
             }
         }
-        Ok(special)
+        Ok((special, discarded))
     }
 
     /// The branch from the Hopf point to `settings.max_speed_ratio` (or its reciprocal), with
@@ -657,11 +831,13 @@ impl<'a> Problem<'a> {
                 break;
             }
         }
-        let special = self.locate_all(&points, &mut stats)?;
+        let (special, discarded) =
+            self.locate_all(&points, settings.accuracy_tolerance, &mut stats)?;
         Ok(FlangeBranch {
             hopf: h.clone(),
             points,
             special_points: special,
+            discarded,
             end,
             stats,
         })
@@ -678,7 +854,8 @@ impl<'a> Problem<'a> {
         mesh: &Mesh,
         stats: &mut Stats,
     ) -> Result<FlangePoint, FlangeBranchError> {
-        let (v, it, ev, res) = self.correct(*guess, &Constraint { c: *c, value }, mesh, stats)?;
+        let constraint = Constraint { c: *c, value };
+        let (v, it, ev, res) = self.correct(*guess, &constraint, mesh, true, stats)?;
         let t = Self::tangent(&ev.j, orient).ok_or(FlangeBranchError::SingularTangent {
             speed: self.params.speed_from_gamma(v[5] * self.hopf.gamma0),
         })?;
@@ -687,20 +864,67 @@ impl<'a> Problem<'a> {
 
     /// Locates the zero of test function `k` between branch points `a` and `b` (Illinois on
     /// hyperplanes normal to the chord, on the finer of their meshes); a fold without such a
-    /// zero by [`Self::fold_on_amplitude_sections`]. `None` if there is no special point on
-    /// that one mesh (the sign change came from the change of mesh).
+    /// zero by [`Self::fold_on_amplitude_sections`]; then confirms it on refined meshes
+    /// ([`confirm`]). `None` if there is no special point on that one mesh (the sign change came
+    /// from the change of mesh); `Some(Err)` if it is not confirmed.
     fn locate(
+        &self,
+        (a, b): (&FlangePoint, &FlangePoint),
+        (kind, k, index): (SpecialKind, usize, usize),
+        tolerance: f64,
+        stats: &mut Stats,
+    ) -> Result<Option<Result<LocatedPoint, Discarded>>, FlangeBranchError> {
+        let Some((best, located_by, bisection_speed, sections)) =
+            self.locate_on_one_mesh(a, b, kind, k, stats)?
+        else {
+            return Ok(None);
+        };
+        let sign_at_start = a.tests()[k].signum();
+        let length = (b.u - a.u).norm();
+        let what = (kind, k);
+        let confirmed = self.confirm(&best, length, what, sign_at_start, tolerance, stats)?;
+        let c = match confirmed {
+            Ok(c) => c,
+            Err(reason) => {
+                return Ok(Some(Err(Discarded {
+                    kind,
+                    index,
+                    speed: best.speed,
+                    reason,
+                })))
+            }
+        };
+        let test_function = best.tests()[k];
+        Ok(Some(Ok(LocatedPoint {
+            kind,
+            index,
+            speed: c.speed,
+            period: c.period,
+            lateral_amplitude_m: c.lateral_amplitude_m,
+            stable_after: b.stable,
+            orbit: best,
+            test_function,
+            bisection_speed,
+            located_by,
+            sections: sections + c.sections,
+            refinement: c.factor,
+            within_tolerance: c.within_tolerance,
+        })))
+    }
+
+    /// The zero of test function `k` between `a` and `b` on the finer of their meshes (on
+    /// sections normal to their chord; a fold without one there on sections of fixed
+    /// amplitude): the orbit, how it was found, a fold's golden-section check (m/s) and the
+    /// sections solved. `None` if there is none on that mesh.
+    #[allow(clippy::type_complexity)]
+    fn locate_on_one_mesh(
         &self,
         a: &FlangePoint,
         b: &FlangePoint,
         kind: SpecialKind,
         k: usize,
-        index: usize,
         stats: &mut Stats,
-    ) -> Result<Option<LocatedPoint>, FlangeBranchError> {
-        let chord = b.u - a.u;
-        let c = chord / chord.norm();
-        let value = |x: f64| c.dot(&(a.u + chord * x));
+    ) -> Result<Option<(FlangePoint, LocatedBy, Option<f64>, usize)>, FlangeBranchError> {
         // the finer of the two ends' meshes (a fold at first contact lies between an orbit
         // inside the clearance and one in contact)
         let mesh = if a.mesh.steps() > b.mesh.steps() {
@@ -708,10 +932,55 @@ impl<'a> Problem<'a> {
         } else {
             b.mesh.clone()
         };
+        let chord = b.u - a.u;
+        let c = chord / chord.norm();
+        let family = Family {
+            c,
+            v: (c.dot(&a.u), c.dot(&b.u)),
+            orient: c,
+        };
+        let (root, mut sections) = self.zero_on_chord(&family, k, (a, b), &mesh, stats)?;
+        let sign = if a.tangent_gamma > 0.0 { 1.0 } else { -1.0 };
+        let (best, located_by) = match root {
+            Some((_, p)) => (p, LocatedBy::TestFunctionZero),
+            None if kind == SpecialKind::Fold => {
+                match self.fold_on_amplitude_sections(a, b, sign, &mesh, stats)? {
+                    Some((p, n)) => {
+                        sections += n;
+                        (p, LocatedBy::SpeedExtremumOnAmplitudeSections)
+                    }
+                    None => return Ok(None),
+                }
+            }
+            None => return Ok(None),
+        };
+        // independent location of a fold: the extremum of Γ along the chord-normal sections
+        let bisection_speed = if kind == SpecialKind::Fold {
+            let (v, n) = self.fold_speed_on_chord_sections(a, b, sign, &mesh, stats)?;
+            sections += n;
+            Some(v)
+        } else {
+            None
+        };
+        Ok(Some((best, located_by, bisection_speed, sections)))
+    }
+
+    /// The zero of test function `k` on the chord's `family` between `a` (x = 0) and `b`
+    /// (x = 1), on `mesh`, by Illinois: `(x, orbit)` if it lies strictly inside, and the
+    /// sections solved.
+    fn zero_on_chord(
+        &self,
+        family: &Family,
+        k: usize,
+        (a, b): (&FlangePoint, &FlangePoint),
+        mesh: &Mesh,
+        stats: &mut Stats,
+    ) -> Result<(Option<(f64, FlangePoint)>, usize), FlangeBranchError> {
         let mut sections = 0;
         let mut solve = |x: f64, guess: &V6, stats: &mut Stats| {
             sections += 1;
-            self.section(&c, value(x), guess, &c, &mesh, stats)
+            let value = family.v.0 + (family.v.1 - family.v.0) * x;
+            self.section(&family.c, value, guess, &family.orient, mesh, stats)
         };
         let pa = solve(0.0, &a.u, stats)?;
         let pb = solve(1.0, &b.u, stats)?;
@@ -739,41 +1008,10 @@ impl<'a> Problem<'a> {
         // change of mesh between the two ends, or the branch turns too sharply between them for
         // sections normal to the chord (a fold just past first flange contact, where one step
         // crosses the whole turn)
-        let zero = root.filter(|r| r.best.x > 0.0 && r.best.x < 1.0);
-        let mut extra_sections = 0;
-        let sign = if a.tangent_gamma > 0.0 { 1.0 } else { -1.0 };
-        let (best, located_by) = match zero {
-            Some(r) => (r.best.point, LocatedBy::TestFunctionZero),
-            None if kind == SpecialKind::Fold => {
-                match self.fold_on_amplitude_sections(a, b, sign, &mesh, stats)? {
-                    Some((p, n)) => {
-                        extra_sections = n;
-                        (p, LocatedBy::SpeedExtremumOnAmplitudeSections)
-                    }
-                    None => return Ok(None),
-                }
-            }
-            None => return Ok(None),
-        };
-        // independent location of a fold: the extremum of Γ along the chord-normal sections
-        let bisection_speed = if kind == SpecialKind::Fold {
-            let (v, n) = self.fold_speed_on_chord_sections(a, b, sign, &mesh, stats)?;
-            extra_sections += n;
-            Some(v)
-        } else {
-            None
-        };
-        let test_function = best.tests()[k];
-        Ok(Some(LocatedPoint {
-            kind,
-            index,
-            stable_after: b.stable,
-            orbit: best,
-            test_function,
-            bisection_speed,
-            located_by,
-            sections: sections + extra_sections,
-        }))
+        let zero = root
+            .filter(|r| r.best.x > 0.0 && r.best.x < 1.0)
+            .map(|r| (r.best.x, r.best.point));
+        Ok((zero, sections))
     }
 
     /// The extremum of `sign·Γ` (`sign` > 0 where Γ rises towards a fold) on the sections
@@ -1045,38 +1283,39 @@ impl FlangeBranch {
     /// The critical speeds (see the module documentation).
     pub fn critical_speeds(&self) -> CriticalSpeeds {
         let v0 = self.hopf.critical_speed;
-        let mut best: Option<(f64, String)> = if self.hopf.supercritical {
-            Some((v0, "hopf".into()))
+        let mut best: Option<(f64, String, Option<f64>)> = if self.hopf.supercritical {
+            Some((v0, "hopf".into(), Some(HOPF_RELATIVE_ERROR * v0)))
         } else {
             None
         };
-        let mut consider = |v: f64, from: &str| {
-            if best.as_ref().is_none_or(|(b, _)| v < *b) {
-                best = Some((v, from.to_string()));
+        let mut consider = |v: f64, from: &str, error: Option<f64>| {
+            if best.as_ref().is_none_or(|(b, _, _)| v < *b) {
+                best = Some((v, from.to_string(), error));
             }
         };
         for p in self.points.iter().filter(|p| p.stable) {
-            consider(p.speed, "point");
+            consider(p.speed, "point", None);
         }
         for sp in &self.special_points {
             let before = self.points[sp.index - 1].stable;
             if before || sp.stable_after {
-                consider(sp.orbit.speed, sp.kind.name());
+                consider(sp.speed.value, sp.kind.name(), Some(sp.speed.error));
             }
         }
         let bistable_range = best
             .as_ref()
-            .and_then(|(v, _)| (*v < v0).then_some([*v, v0]));
+            .and_then(|(v, _, _)| (*v < v0).then_some([*v, v0]));
         CriticalSpeeds {
             linear: v0,
             nonlinear: best.as_ref().map(|b| b.0),
+            nonlinear_error: best.as_ref().and_then(|b| b.2),
             nonlinear_from: best.map(|b| b.1).unwrap_or_else(|| "unresolved".into()),
             bistable_range,
             branch_min_speed: self
                 .points
                 .iter()
                 .map(|p| p.speed)
-                .chain(self.special_points.iter().map(|sp| sp.orbit.speed))
+                .chain(self.special_points.iter().map(|sp| sp.speed.value))
                 .fold(v0, f64::min),
         }
     }
@@ -1125,6 +1364,7 @@ pub fn cli_report(cfg: &crate::config::Config, json: bool) -> Result<(), String>
         let v = serde_json::json!({
             "critical_speeds": c,
             "special_points": b.special_points,
+            "discarded": b.discarded,
             "points": b.points.len(),
             "end": b.end,
             "hopf": b.hopf,
@@ -1141,10 +1381,20 @@ pub fn cli_report(cfg: &crate::config::Config, json: bool) -> Result<(), String>
             "subcritical"
         }
     );
+    let shown = |v: f64, e: Option<f64>| match e {
+        Some(e) => Estimate::known(v, e).text(),
+        None => format!("{v:.6}"),
+    };
     match c.nonlinear {
         Some(v) => println!(
-            "nonlinear critical speed      {v:.9} m/s (set by: {})",
-            c.nonlinear_from
+            "nonlinear critical speed      {} m/s (set by: {}{})",
+            shown(v, c.nonlinear_error),
+            c.nonlinear_from,
+            if c.nonlinear_error.is_some() {
+                ""
+            } else {
+                "; a computed orbit's speed, to the branch's mesh"
+            }
         ),
         None => println!(
             "nonlinear critical speed      unresolved: every orbit of the (subcritical) branch down to {:.6} m/s is unstable; it ended ({}) before any stable orbit ({})",
@@ -1153,26 +1403,58 @@ pub fn cli_report(cfg: &crate::config::Config, json: bool) -> Result<(), String>
             b.end.advice()
         ),
     }
+    let digits = c
+        .nonlinear_error
+        .map_or(6, crate::engine::accuracy::decimals);
     match (c.bistable_range, c.nonlinear) {
-        (Some([lo, hi]), _) => println!("bistable range                {lo:.6} to {hi:.6} m/s"),
+        (Some([lo, hi]), _) => {
+            println!("bistable range                {lo:.digits$} to {hi:.9} m/s")
+        }
         (None, Some(_)) => println!("bistable range                none"),
         (None, None) => println!(
             "bistable range                unresolved (unstable orbits from {:.6} m/s up to V0)",
             c.branch_min_speed
         ),
     }
-    for sp in &b.special_points {
-        let o = &sp.orbit;
-        println!(
-            "{:<16} V = {:.12} m/s (golden-section check {}), T = {:.9} s, max|y| = {:.6} mm, penetration {:.4} mm, multiplier {:.6}{:+.6}i, stable after: {}",
-            sp.kind.name(), o.speed,
-            sp.bisection_speed.map_or("-".into(), |v| format!("{v:.12}")),
-            o.period, o.lateral_amplitude_m * 1e3, o.flange_penetration_m * 1e3,
-            o.floquet_multiplier.re, o.floquet_multiplier.im, sp.stable_after
-        );
-    }
+    print_special_points(&b);
     println!("branch: {} orbits, ended at {:?}", b.points.len(), b.end);
     Ok(())
+}
+
+/// The located special points and the discarded sign changes of `b`, one line each.
+#[cfg(feature = "cli")]
+fn print_special_points(b: &FlangeBranch) {
+    for sp in &b.special_points {
+        let o = &sp.orbit;
+        let amp = Estimate {
+            value: sp.lateral_amplitude_m.value * 1e3,
+            error: sp.lateral_amplitude_m.error * 1e3,
+            ..sp.lateral_amplitude_m
+        };
+        let pen = sp.penetration_shown() * 1e3;
+        println!(
+            "{:<16} V = {} m/s, T = {} s, max|y| = {} mm, penetration {:.*} mm, multiplier {:.6}{:+.6}i, stable after: {} (re-located on meshes refined up to x{}{})",
+            sp.kind.name(),
+            sp.speed.text(),
+            sp.period.text(),
+            amp.text(),
+            amp.decimals(),
+            pen,
+            o.floquet_multiplier.re,
+            o.floquet_multiplier.im,
+            sp.stable_after,
+            sp.refinement,
+            if sp.within_tolerance { "" } else { "; NOT within accuracy_tolerance" }
+        );
+    }
+    for d in &b.discarded {
+        println!(
+            "not confirmed    {} near V = {:.6} m/s: {}",
+            d.kind.name(),
+            d.speed,
+            d.reason
+        );
+    }
 }
 
 #[cfg(test)]

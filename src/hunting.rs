@@ -489,6 +489,7 @@ mod tests {
         let c = CriticalSpeeds {
             linear: 3.0,
             nonlinear: Some(2.5),
+            nonlinear_error: Some(1e-9),
             nonlinear_from: "fold".into(),
             bistable_range: Some([2.5, 3.0]),
             branch_min_speed: 2.5,

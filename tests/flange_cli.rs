@@ -26,24 +26,38 @@ fn critical_speeds_of_the_worn_profile_in_json_and_text() {
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let c = &v["critical_speeds"];
+    // the fold confirmed in tests/flange.rs (the_worn_fold_is_right_to_its_error_estimate),
+    // printed to the digits its error estimate supports: 2.775425528 ± 2e-9 m/s, nine
+    // decimals, nothing more (the JSON number's shortest form has no more digits)
     let nl = c["nonlinear"].as_f64().unwrap();
-    // the fold located in tests/flange.rs (docs/decisions/flange-mesh.md)
-    assert!((nl / 2.775427204707 - 1.0).abs() < 1e-10, "{nl}");
+    assert_eq!(nl.to_string(), "2.775425528");
+    assert_eq!(c["nonlinear_error"].as_f64().unwrap(), 2e-9);
     assert_eq!(c["nonlinear_from"], "fold");
-    assert!((c["linear"].as_f64().unwrap() / 3.1784559897 - 1.0).abs() < 1e-9);
+    assert_eq!(c["linear"].as_f64().unwrap(), 3.178455989685);
+    assert_eq!(c["linear_error"].as_f64().unwrap(), 4e-12);
     assert_eq!(c["bistable_range"][0].as_f64().unwrap(), nl);
     let fold = &v["special_points"][0];
     assert_eq!(fold["kind"], "fold");
-    let pen = fold["orbit"]["flange_penetration_m"].as_f64().unwrap();
+    assert_eq!(fold["speed"]["value"].as_f64().unwrap(), nl);
+    assert_eq!(fold["speed"]["basis"], "extrapolated");
+    assert_eq!(fold["speed"]["levels"].as_array().unwrap().len(), 3);
+    assert_eq!(fold["refinement"], 4);
+    assert_eq!(fold["within_tolerance"], true);
+    assert_eq!(v["discarded"].as_array().unwrap().len(), 0);
+    let pen = fold["flange_penetration_m"].as_f64().unwrap();
     assert!(pen > 0.0 && pen < 5e-5, "{pen}");
     let (code, out, err) = cli(&["critical-speeds", "--params", "params/flange_worn.yaml"]);
     assert_eq!(code, 0, "{err}");
     assert!(
-        out.contains("nonlinear critical speed      2.775427205 m/s (set by: fold)"),
+        out.contains("nonlinear critical speed      2.775425528 ± 2e-9 m/s (set by: fold)"),
         "{out}"
     );
     assert!(
-        out.contains("bistable range                2.775427 to 3.178456 m/s"),
+        out.contains("bistable range                2.775425528 to 3.178455990 m/s"),
+        "{out}"
+    );
+    assert!(
+        out.contains("fold             V = 2.775425528 ± 2e-9 m/s, T = 5.564501647 ± 4e-9 s"),
         "{out}"
     );
     // the paper's wheelset without a flange: supercritical, both speeds V0

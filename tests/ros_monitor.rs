@@ -59,6 +59,10 @@ fn critical_speeds_and_the_flanged_get_orbit_match_the_core() {
     // the same computation: the same numbers (to round-off in the JSON's decimal form)
     assert!(rel(f(&got["linear_critical_speed"]), f(&c["linear"])) < 1e-14);
     assert!(rel(f(&got["nonlinear_critical_speed"]), f(&c["nonlinear"])) < 1e-14);
+    assert_eq!(
+        f(&got["nonlinear_critical_speed_error"]),
+        f(&c["nonlinear_error"])
+    );
     assert_eq!(got["nonlinear_from"], c["nonlinear_from"]);
     assert_eq!(got["bistable"], true);
     assert!(rel(f(&got["bistable_min_speed"]), f(&c["bistable_range"][0])) < 1e-14);
@@ -72,14 +76,17 @@ fn critical_speeds_and_the_flanged_get_orbit_match_the_core() {
     assert_eq!(sp.len(), wsp.len());
     for (a, b) in sp.iter().zip(wsp) {
         assert_eq!(a["kind"], b["kind"]);
-        assert!(rel(f(&a["speed"]), f(&b["orbit"]["speed"])) < 1e-14);
+        // the estimates, rounded to their errors as in the JSON
+        assert_eq!(f(&a["speed"]), f(&b["speed"]["value"]));
+        assert_eq!(f(&a["speed_error"]), f(&b["speed"]["error"]));
+        assert_eq!(f(&a["period"]), f(&b["period"]["value"]));
+        assert_eq!(f(&a["period_error"]), f(&b["period"]["error"]));
         assert!(rel(f(&a["bisection_speed"]), f(&b["bisection_speed"])) < 1e-14);
-        assert!(
-            rel(
-                f(&a["lateral_amplitude_m"]),
-                f(&b["orbit"]["lateral_amplitude_m"])
-            ) < 1e-14
+        assert_eq!(
+            f(&a["lateral_amplitude_m"]),
+            f(&b["lateral_amplitude_m"]["value"])
         );
+        assert_eq!(f(&a["flange_penetration_m"]), f(&b["flange_penetration_m"]));
     }
     // the hash is the parameter set's
     assert_eq!(
@@ -863,8 +870,13 @@ fn an_unresolved_nonlinear_critical_speed_is_said_not_shown_as_stable() {
     let b = Problem::new(&cfg.wheelset, &h, cfg.branch.continuation_steps_per_period)
         .branch(&cfg.branch)
         .unwrap();
+    // to the digits it has: a computed orbit's speed, 1e-6 relative
     let lowest = b.critical_speeds().branch_min_speed;
-    assert!(rel(fl(&c["branch_min_speed"]), lowest) < 1e-14, "{c}");
+    assert!(rel(fl(&c["branch_min_speed"]), lowest) < 1e-6, "{c}");
+    assert_eq!(
+        fl(&c["branch_min_speed"]),
+        b.critical_speeds().shown().branch_min_speed
+    );
     let log = node.log();
     assert!(
         log.contains("nonlinear critical speed unresolved")

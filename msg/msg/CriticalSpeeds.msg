@@ -12,7 +12,8 @@ uint64 parameters_hash              # its hash (see HopfPoint)
 bool flange                         # flange_stiffness > 0: the branch is the flanged one
 float64 linear_critical_speed       # V0 (m/s)
 bool has_nonlinear_critical_speed   # false: not resolved (nonlinear_critical_speed NaN): the Hopf point is subcritical and every orbit of the computed branch, down to branch_min_speed, is unstable; it ended (see end) before any stable orbit was found. Not "no bistability": follow the branch further (max_speed_ratio for end = max_speed_ratio)
-float64 nonlinear_critical_speed    # lowest speed with a stable periodic orbit (m/s); V0 for a supercritical Hopf point with no fold below it
+float64 nonlinear_critical_speed    # lowest speed with a stable periodic orbit (m/s, to the digits its error supports); V0 for a supercritical Hopf point with no fold below it
+float64 nonlinear_critical_speed_error  # its error estimate (m/s): the located point's (from meshes refined x1, x2, x4), 1e-12 V0 for the Hopf point; NaN when a computed orbit sets it or there is none
 string nonlinear_from               # what sets it: hopf | fold | point (a computed orbit) | another special kind | unresolved
 bool bistable                       # nonlinear_critical_speed < V0: a bistable range exists (false with has_nonlinear_critical_speed false: unknown, not absent)
 float64 bistable_min_speed          # lower end of the bistable range (m/s; NaN when not bistable)

@@ -6,6 +6,7 @@
 //! Issue 20 moves the tangent, the predictor, step control, detection and the end reasons
 //! here one at a time (`docs/decisions/engine.md`).
 
+pub mod accuracy;
 pub mod roots;
 pub mod step;
 pub mod tangent;

@@ -312,10 +312,12 @@ pub fn state_message(sample: &Sample, critical: Option<&Critical>, latest: u32) 
         return m;
     };
     let s = table.state(speed);
-    m.linear_critical_speed = table.critical.linear;
-    m.nonlinear_critical_speed = table.critical.nonlinear.unwrap_or(nan);
+    // the critical speeds to the digits their errors support, as ~/critical_speeds gives them
+    let shown = table.critical.shown();
+    m.linear_critical_speed = shown.linear;
+    m.nonlinear_critical_speed = shown.nonlinear.unwrap_or(nan);
     m.regime = regime_code(s.regime);
-    m.margin = s.margin.unwrap_or(nan);
+    m.margin = shown.nonlinear.map_or(nan, |vn| vn - speed);
     if let Some(o) = s.stable_orbit {
         fill_orbit(&mut m, &o);
     }

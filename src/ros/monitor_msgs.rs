@@ -21,12 +21,16 @@ pub struct LocatedPoint {
     pub kind: String,
     /// index in the branch of the orbit after it
     pub index: u32,
-    /// forward speed there (m/s)
+    /// forward speed there (m/s), to the digits its error supports
     pub speed: f64,
+    /// its error estimate (m/s)
+    pub speed_error: f64,
     /// for a fold: the golden-section location of the speed's extremum (m/s); NaN otherwise
     pub bisection_speed: f64,
-    /// period (s)
+    /// period (s), to the digits its error supports
     pub period: f64,
+    /// its error estimate (s)
+    pub period_error: f64,
     /// max|z| (dimensionless)
     pub lateral_amplitude: f64,
     /// max|y| (m)
@@ -51,12 +55,14 @@ impl From<&CoreLocated> for LocatedPoint {
         Self {
             kind: p.kind.name().to_string(),
             index: u32::try_from(p.index).unwrap_or(u32::MAX),
-            speed: o.speed,
-            bisection_speed: p.bisection_speed.unwrap_or(f64::NAN),
-            period: o.period,
+            speed: p.speed.shown(),
+            speed_error: p.speed.shown_error(),
+            bisection_speed: p.bisection_shown().unwrap_or(f64::NAN),
+            period: p.period.shown(),
+            period_error: p.period.shown_error(),
             lateral_amplitude: o.lateral_amplitude,
-            lateral_amplitude_m: o.lateral_amplitude_m,
-            flange_penetration_m: o.flange_penetration_m,
+            lateral_amplitude_m: p.lateral_amplitude_m.shown(),
+            flange_penetration_m: p.penetration_shown(),
             yaw_amplitude: o.yaw_amplitude,
             floquet_multiplier: cx(o.floquet_multiplier),
             multipliers: o.multipliers.map(cx),
@@ -82,8 +88,10 @@ pub struct CriticalSpeeds {
     pub linear_critical_speed: f64,
     /// whether the branch has a stable orbit (false: unresolved)
     pub has_nonlinear_critical_speed: bool,
-    /// lowest speed with a stable orbit (m/s); NaN without one
+    /// lowest speed with a stable orbit (m/s), to the digits its error supports; NaN without one
     pub nonlinear_critical_speed: f64,
+    /// its error estimate (m/s); NaN when a computed orbit sets it or there is none
+    pub nonlinear_critical_speed_error: f64,
     /// what sets it: hopf | fold | point | … | unresolved
     pub nonlinear_from: String,
     /// a bistable range exists
@@ -110,7 +118,7 @@ impl Message for CriticalSpeeds {}
 impl CriticalSpeeds {
     /// The message for the flanged branch `b` of parameter set `id` (`flange`: stiffness > 0).
     pub fn new(id: ParamsId, flange: bool, b: &FlangeBranch, compute_time: f64) -> Self {
-        let c = b.critical_speeds();
+        let c = b.critical_speeds().shown();
         let [lo, hi] = c.bistable_range.unwrap_or([f64::NAN; 2]);
         Self {
             header: Header::now(),
@@ -120,6 +128,7 @@ impl CriticalSpeeds {
             linear_critical_speed: c.linear,
             has_nonlinear_critical_speed: c.nonlinear.is_some(),
             nonlinear_critical_speed: c.nonlinear.unwrap_or(f64::NAN),
+            nonlinear_critical_speed_error: c.nonlinear_error.unwrap_or(f64::NAN),
             nonlinear_from: c.nonlinear_from.clone(),
             bistable: c.bistable_range.is_some(),
             bistable_min_speed: lo,
@@ -146,6 +155,7 @@ impl CriticalSpeeds {
             linear_critical_speed: f64::NAN,
             has_nonlinear_critical_speed: false,
             nonlinear_critical_speed: f64::NAN,
+            nonlinear_critical_speed_error: f64::NAN,
             nonlinear_from: String::new(),
             bistable: false,
             bistable_min_speed: f64::NAN,
