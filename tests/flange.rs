@@ -414,23 +414,24 @@ fn a_branch_that_ends_before_its_fold_leaves_the_nonlinear_critical_speed_unreso
     let curve = fold_curve(&p5, FoldStart::Params, &request, &s, &mut |_| {}, &|| false).unwrap();
     let at = &curve.samples[0];
     assert_eq!(at.parameter_value, 1.0e7);
-    // two methods at 100 base steps on differently graded meshes: the fold curve and the fold
-    // located on the branch's own mesh agree to 1.2e-6 (the contact mesh's error, measured
-    // 6e-7 on the default worn fold, docs/decisions/flange-mesh.md); both are 1.3e-5 off the
-    // confirmed fold here (its period of 17 s at 0.79 m/s is resolved more coarsely by 100
-    // steps), which the branch's error estimate removes and states
+    // two methods, each confirmed on its mesh refined x2 and x4 and extrapolated: the fold
+    // curve (the fold system continued in p3 from 5e6, solved at 1e7 with p3 fixed) and the
+    // fold located on the branch at 1e7 (on the branch's own mesh both are 1.3e-5 off here: the
+    // 17 s period at 0.79 m/s is resolved more coarsely by 100 steps). They agree within the
+    // sum of their stated errors.
     let fold = long
         .special_points
         .iter()
         .find(|sp| sp.kind == SpecialKind::Fold)
         .unwrap();
     let coarse = fold.orbit.speed;
+    let curve_error = at.speed_error.expect("a sample of the curve is confirmed");
     eprintln!(
-        "p3 = 1e7: branch to V0/3 ends at {:.6} m/s unresolved; to V0/10 fold {} m/s (on its mesh {coarse:.12}), fold curve {:.12} m/s (rel {:.1e})",
+        "p3 = 1e7: branch to V0/3 ends at {:.6} m/s unresolved; to V0/10 fold {} m/s (on its mesh {coarse:.12}), fold curve {:.12} ± {curve_error:.1e} m/s (diff {:.1e})",
         short.critical_speeds().branch_min_speed,
         fold.speed.text(),
         at.speed,
-        rel(at.speed, coarse)
+        at.speed - vn
     );
     assert_eq!(vn, fold.speed.value);
     assert!(
@@ -439,11 +440,17 @@ fn a_branch_that_ends_before_its_fold_leaves_the_nonlinear_critical_speed_unreso
         fold.speed
     );
     assert!(
-        rel(at.speed, coarse) < 1.2e-6,
-        "curve {} vs branch {coarse}",
-        at.speed
+        rel(coarse, vn) > 1e-6,
+        "the branch's own mesh: {coarse} vs {vn}"
     );
-    assert!(rel(at.period, fold.orbit.period) < 1.2e-6);
+    assert!(
+        (at.speed - vn).abs() <= curve_error + fold.speed.error,
+        "curve {} ± {curve_error} vs branch {:?}",
+        at.speed,
+        fold.speed
+    );
+    let period_error = at.period_error.unwrap() + fold.period.error;
+    assert!((at.period - fold.period.value).abs() <= period_error);
 }
 
 /// The worn profile without its flange (p3 = 2e6 s⁻², strongly subcritical): Weber's sweep and

@@ -15,3 +15,5 @@ float64 fold_flange_penetration_m # its max(max|y| - flange clearance, 0) (m); N
 Complex[4] fold_multipliers       # its four Floquet multipliers (dimensionless), the trivial one first; zeros: no fold
 float64 bistable_from_mps         # bistable speed range: the stable straight run and a stable hunting orbit coexist from here (m/s); NaN: none
 float64 bistable_to_mps           # ... up to here (V0) (m/s); NaN: none
+float64 fold_speed_error_mps      # error estimate of fold_speed_mps (m/s): the fold solved again on its mesh refined x2 and x4, extrapolated (fold_speed_mps and fold_period_s are then the extrapolated values, to the digits their errors support); NaN: no fold or not estimated
+float64 fold_period_error_s       # error estimate of fold_period_s (s); NaN: no fold or not estimated

@@ -55,6 +55,7 @@
 
 use crate::config::BranchSettings;
 use crate::engine;
+use crate::engine::accuracy;
 use crate::engine::step::{self, PredictorOrder};
 use crate::flange_branch::{self, FlangeBranchError, LocatedPoint, SpecialKind};
 use crate::hopf::{self, HopfError};
@@ -162,6 +163,30 @@ pub struct FoldCurvePoint {
     pub steps: usize,
     /// Initial state `s` (`z(0) = 0`).
     pub initial_state: [f64; 4],
+    /// For a sample ([`FoldCurve::samples`]): the error estimate of [`Self::speed`] (m/s), from
+    /// the fold solved again on its mesh refined ×1, ×2, ×4 (`speed` and `period` are then the
+    /// extrapolated values, [`crate::engine::accuracy`]); `None` for the curve's other points and
+    /// where the levels did not converge (then `speed` is the mesh's own).
+    pub speed_error: Option<f64>,
+    /// The same for [`Self::period`] (s).
+    pub period_error: Option<f64>,
+}
+
+impl FoldCurvePoint {
+    /// The point with its speed and period rounded to the digits their errors support (without
+    /// an error, a point of the curve on its branch mesh: to 1e-5 relative, the largest error
+    /// of that mesh measured, at p3 = 1e7 on the worn profile).
+    pub fn shown(&self) -> FoldCurvePoint {
+        use crate::engine::accuracy::{decimals, round_error, round_to};
+        let at = |v: f64, e: Option<f64>| round_to(v, decimals(e.unwrap_or(1e-5 * v.abs())));
+        FoldCurvePoint {
+            speed: at(self.speed, self.speed_error),
+            period: at(self.period, self.period_error),
+            speed_error: self.speed_error.map(round_error),
+            period_error: self.period_error.map(round_error),
+            ..self.clone()
+        }
+    }
 }
 
 /// Why one direction of the curve ended.
@@ -564,6 +589,8 @@ impl<'a> Curve<'a> {
             fold_test: phi,
             steps: problem.steps(),
             initial_state: [s[0], s[1], s[2], s[3]],
+            speed_error: None,
+            period_error: None,
         })
     }
 
@@ -769,13 +796,57 @@ impl Curve<'_> {
         wanted.sort_by(|x, y| ((x - a.value).abs()).total_cmp(&(y - a.value).abs()));
         for v in wanted {
             let n = self.at_value(a, b, v, &mut run.stats)?;
-            run.report(&n.point);
-            out.push(n.point);
+            let point = self.confirmed(&n, &mut run.stats);
+            run.report(&point);
+            out.push(point);
         }
         if run.samples.contains(&b.value) {
-            out.push(b.point.clone());
+            out.push(self.confirmed(b, &mut run.stats));
         }
         Ok(out)
+    }
+
+    /// The fold of `n` (solved with the parameter fixed) solved again with the parameter fixed
+    /// on its mesh refined ×1, ×2 and ×4, the speed and period extrapolated with their errors
+    /// ([`crate::engine::accuracy::richardson`]); `n`'s own point, without errors, if a level
+    /// fails or the levels do not converge.
+    fn confirmed(&self, n: &Node, stats: &mut Stats) -> FoldCurvePoint {
+        let refs = (n.period, n.gamma, n.value);
+        let last = Constraint::fixed(7, 6, n.value / value_ref(n.value));
+        let mut x = n.x();
+        let mut levels = [(0.0, 0.0); 3];
+        for (i, r) in flange_branch::LEVELS.into_iter().enumerate() {
+            let mesh = n.mesh.refined(r);
+            let problem = self.problem(refs, &mesh);
+            let u0 = scaled(&problem, &x);
+            let Ok(out) = self.solve_on(&problem, u0, &last, &n.border, stats) else {
+                return n.point.clone();
+            };
+            // the accepted iterate's last update applied (its Γ is otherwise up to 1e-9 off,
+            // which no refinement removes)
+            let u = &out.sol.u + &out.sol.update;
+            let speed = problem.params_at(&u).speed_from_gamma(problem.gamma(&u));
+            levels[i] = (speed, problem.period(&u));
+            x = absolute(&problem, &u);
+        }
+        let floor = |q: [f64; 3]| flange_branch::RELATIVE_FLOOR * q[2].abs();
+        let speeds = levels.map(|l| l.0);
+        let periods = levels.map(|l| l.1);
+        let (Ok(speed), Ok(period)) = (
+            accuracy::richardson(speeds, floor(speeds)),
+            accuracy::richardson(periods, floor(periods)),
+        ) else {
+            return n.point.clone();
+        };
+        let p = self.model.with(self.base, n.value);
+        FoldCurvePoint {
+            speed: speed.value,
+            gamma: p.gamma_from_speed(speed.value),
+            period: period.value,
+            speed_error: Some(speed.error),
+            period_error: Some(period.error),
+            ..n.point.clone()
+        }
     }
 
     /// The Bautin end after `prev` and `last` (whose amplitudes fall): `max|z|²` extrapolated
@@ -1018,7 +1089,8 @@ fn model_parameter(name: &str) -> Result<ModelParameter, FoldCurveError> {
 /// The fold of lowest speed of the flanged branch with `parameter` (a
 /// [`crate::config::PARAMS`] name) set to `value` in `params`, located one-parameter-wise
 /// (Hopf point, flanged branch with [`FoldCurveSettings::branch`] and
-/// [`FoldCurveSettings::base_steps`], located fold): the independent check of the curve.
+/// [`FoldCurveSettings::base_steps`], located fold, confirmed on refined meshes: its speed and
+/// period are the estimates): the independent check of the curve.
 /// `None` if that branch has no fold.
 pub fn fold_at(
     params: &WheelsetParams,
@@ -1034,9 +1106,9 @@ pub fn fold_at(
     let o = &f.orbit;
     Ok(Some(FoldCurvePoint {
         parameter_value: value,
-        speed: o.speed,
-        gamma: o.gamma,
-        period: o.period,
+        speed: f.speed.value,
+        gamma: p.gamma_from_speed(f.speed.value),
+        period: f.period.value,
         lateral_amplitude: o.lateral_amplitude,
         lateral_amplitude_m: o.lateral_amplitude_m,
         flange_penetration_m: o.flange_penetration_m,
@@ -1045,6 +1117,8 @@ pub fn fold_at(
         fold_test: f.test_function,
         steps: o.steps,
         initial_state: o.initial_state,
+        speed_error: Some(f.speed.error),
+        period_error: Some(f.period.error),
     }))
 }
 
@@ -1090,28 +1164,31 @@ pub fn fold_curve(
         .start(&located, &mut run.stats)
         .map_err(FoldCurveError::Start)?;
     run.report(&start.point);
+    // the start at a sample value is a sample: confirmed like the others
+    let start_sample = request
+        .samples
+        .contains(&start.value)
+        .then(|| curve.confirmed(&start, &mut run.stats));
     let towards_from = if from < to { -1.0 } else { 1.0 };
     let a = curve.direction(&start, towards_from, &mut run);
     let b = curve.direction(&start, -towards_from, &mut run);
-    Ok(assemble(model, start, a, b, request.samples, run.stats))
+    Ok(assemble(model, (start, start_sample), a, b, run.stats))
 }
 
-/// The curve from its two directions (`a` towards `from`, `b` towards `to`).
+/// The curve from its two directions (`a` towards `from`, `b` towards `to`) and its start (with
+/// its confirmed point if it is at a sample value).
 fn assemble(
     model: ModelParameter,
-    start: Node,
+    (start, start_sample): (Node, Option<FoldCurvePoint>),
     a: Direction,
     b: Direction,
-    wanted: &[f64],
     stats: Stats,
 ) -> FoldCurve {
     let mut points: Vec<FoldCurvePoint> = a.nodes.into_iter().rev().map(|n| n.point).collect();
     points.push(start.point.clone());
     points.extend(b.nodes.into_iter().map(|n| n.point));
     let mut samples = Vec::new();
-    if wanted.contains(&start.value) {
-        samples.push(start.point.clone());
-    }
+    samples.extend(start_sample);
     samples.extend(a.samples);
     samples.extend(b.samples);
     let complete = ![&a.end, &b.end]

@@ -136,6 +136,26 @@ pub struct ChartPoint {
 }
 
 impl ChartPoint {
+    /// The row with its speeds rounded to the digits their errors support: its fold
+    /// ([`FoldCurvePoint::shown`]) and the nonlinear critical speed and bistable range it sets,
+    /// V0 to 1e-12 relative (the Hopf point's Newton solve).
+    pub fn shown(&self) -> ChartPoint {
+        use crate::engine::accuracy::{decimals, round_to};
+        let v0 = |v: f64| round_to(v, decimals(crate::flange_branch::HOPF_RELATIVE_ERROR * v));
+        let fold = self.fold.as_ref().map(FoldCurvePoint::shown);
+        let by_fold = |v: f64| match (&self.fold, &fold) {
+            (Some(f), Some(g)) if f.speed == v => g.speed,
+            _ => v0(v),
+        };
+        ChartPoint {
+            linear_critical_speed: v0(self.linear_critical_speed),
+            nonlinear_critical_speed: self.nonlinear_critical_speed.map(by_fold),
+            bistable_range: self.bistable_range.map(|[a, b]| [by_fold(a), v0(b)]),
+            fold,
+            ..self.clone()
+        }
+    }
+
     /// The row from the Hopf curve alone (no fold known).
     pub fn from_hopf(pt: &HopfCurvePoint) -> Self {
         let l1 = pt.first_lyapunov;
@@ -292,6 +312,20 @@ pub struct Chart {
     pub points: Vec<ChartPoint>,
     /// `false` when cancelled: a partial chart.
     pub complete: bool,
+}
+
+impl Chart {
+    /// The chart with its speeds rounded to the digits their errors support: each row's fold
+    /// ([`FoldCurvePoint::shown`]) and the nonlinear critical speed and bistable range it sets,
+    /// V0 to 1e-12 relative (the Hopf point's Newton solve), the curve's points to its mesh.
+    /// What the CLI's JSON and CSV and the action's result show.
+    pub fn shown(&self) -> Chart {
+        Chart {
+            fold_curve: self.fold_curve.iter().map(FoldCurvePoint::shown).collect(),
+            points: self.points.iter().map(ChartPoint::shown).collect(),
+            ..self.clone()
+        }
+    }
 }
 
 /// Why a range is refused.

@@ -51,7 +51,8 @@ pub fn compute(common: &Common, request: &ChartRequest) -> Result<Chart, String>
 
 /// The `chart` command.
 pub fn run(a: &ChartArgs) -> Result<(), String> {
-    let c = compute(&a.common, &a.request())?;
+    // the numbers to the digits their errors support
+    let c = compute(&a.common, &a.request())?.shown();
     if a.common.json {
         println!("{}", pretty_json(&c)?);
     } else if a.common.csv {
@@ -72,7 +73,7 @@ fn regime_name(r: Regime) -> &'static str {
 }
 
 fn opt(v: Option<f64>) -> String {
-    v.map_or(String::new(), |v| format!("{v:.9}"))
+    v.map_or(String::new(), |v| format!("{v}"))
 }
 
 /// The fold columns of a row (empty without a fold).
@@ -86,7 +87,7 @@ fn fold_csv(p: &ChartPoint) -> String {
         .map(|m| format!("{:e}", m.norm()))
         .collect();
     format!(
-        "{:.12},{:.12},{:e},{:e},{:e},{}",
+        "{},{},{:e},{:e},{:e},{}",
         f.speed,
         f.period,
         f.lateral_amplitude_m,
@@ -104,7 +105,7 @@ fn row_csv(p: &ChartPoint) -> String {
         .bistable_range
         .map_or((None, None), |[a, b]| (Some(a), Some(b)));
     format!(
-        "{:e},{:.12},{},{:e},{},{},{},{}\n",
+        "{:e},{},{},{:e},{},{},{},{}\n",
         p.parameter_value,
         p.linear_critical_speed,
         opt(p.nonlinear_critical_speed),

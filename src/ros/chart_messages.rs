@@ -40,11 +40,16 @@ pub struct ChartPoint {
     pub bistable_from_mps: f64,
     /// Bistable range, to (m/s); NaN: none.
     pub bistable_to_mps: f64,
+    /// The error estimate of `fold_speed_mps` (m/s); NaN: none.
+    pub fold_speed_error_mps: f64,
+    /// The error estimate of `fold_period_s` (s); NaN: none.
+    pub fold_period_error_s: f64,
 }
 impl Message for ChartPoint {}
 
 impl From<&chart::ChartPoint> for ChartPoint {
     fn from(p: &chart::ChartPoint) -> Self {
+        let p = &p.shown();
         let fold = |get: fn(&chart::FoldCurvePoint) -> f64| p.fold.as_ref().map_or(f64::NAN, get);
         Self {
             parameter_value: p.parameter_value,
@@ -70,6 +75,16 @@ impl From<&chart::ChartPoint> for ChartPoint {
                 .map_or_else(Default::default, |f| f.multipliers.map(cx)),
             bistable_from_mps: p.bistable_range.map_or(f64::NAN, |r| r[0]),
             bistable_to_mps: p.bistable_range.map_or(f64::NAN, |r| r[1]),
+            fold_speed_error_mps: p
+                .fold
+                .as_ref()
+                .and_then(|f| f.speed_error)
+                .unwrap_or(f64::NAN),
+            fold_period_error_s: p
+                .fold
+                .as_ref()
+                .and_then(|f| f.period_error)
+                .unwrap_or(f64::NAN),
         }
     }
 }
@@ -114,10 +129,16 @@ pub struct FoldCurvePoint {
     pub flange_penetration_m: f64,
     /// Floquet multipliers (dimensionless).
     pub multipliers: [Complex; 4],
+    /// The error estimate of `fold_speed` (m/s); NaN: not estimated (a point of the curve
+    /// between samples).
+    pub fold_speed_error: f64,
+    /// The error estimate of `period` (s); NaN: not estimated.
+    pub period_error: f64,
 }
 
 impl From<&chart::FoldCurvePoint> for FoldCurvePoint {
     fn from(f: &chart::FoldCurvePoint) -> Self {
+        let f = &f.shown();
         Self {
             parameter_value: f.parameter_value,
             fold_speed: f.speed,
@@ -127,6 +148,8 @@ impl From<&chart::FoldCurvePoint> for FoldCurvePoint {
             yaw_amplitude: f.yaw_amplitude,
             flange_penetration_m: f.flange_penetration_m,
             multipliers: f.multipliers.map(cx),
+            fold_speed_error: f.speed_error.unwrap_or(f64::NAN),
+            period_error: f.period_error.unwrap_or(f64::NAN),
         }
     }
 }
