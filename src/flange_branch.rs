@@ -50,8 +50,7 @@ use std::fmt;
 
 mod confirm;
 
-use confirm::Family;
-pub use confirm::{FOLD_MULTIPLIER_TOLERANCE, LEVELS, MAX_FACTOR, RELATIVE_FLOOR};
+pub use confirm::{estimate, FOLD_MULTIPLIER_TOLERANCE, LEVELS, MAX_FACTOR, RELATIVE_FLOOR};
 
 type V6 = SVector<f64, 6>;
 type J56 = SMatrix<f64, 5, 6>;
@@ -932,17 +931,10 @@ impl<'a> Problem<'a> {
         } else {
             b.mesh.clone()
         };
-        let chord = b.u - a.u;
-        let c = chord / chord.norm();
-        let family = Family {
-            c,
-            v: (c.dot(&a.u), c.dot(&b.u)),
-            orient: c,
-        };
-        let (root, mut sections) = self.zero_on_chord(&family, k, (a, b), &mesh, stats)?;
+        let (root, mut sections) = self.zero_on_chord(k, (a, b), &mesh, stats)?;
         let sign = if a.tangent_gamma > 0.0 { 1.0 } else { -1.0 };
         let (best, located_by) = match root {
-            Some((_, p)) => (p, LocatedBy::TestFunctionZero),
+            Some(p) => (p, LocatedBy::TestFunctionZero),
             None if kind == SpecialKind::Fold => {
                 match self.fold_on_amplitude_sections(a, b, sign, &mesh, stats)? {
                     Some((p, n)) => {
@@ -965,22 +957,23 @@ impl<'a> Problem<'a> {
         Ok(Some((best, located_by, bisection_speed, sections)))
     }
 
-    /// The zero of test function `k` on the chord's `family` between `a` (x = 0) and `b`
-    /// (x = 1), on `mesh`, by Illinois: `(x, orbit)` if it lies strictly inside, and the
-    /// sections solved.
+    /// The zero of test function `k` between `a` (x = 0) and `b` (x = 1) on the hyperplanes
+    /// normal to their chord, on `mesh`, by Illinois: its orbit if it lies strictly inside, and
+    /// the sections solved.
     fn zero_on_chord(
         &self,
-        family: &Family,
         k: usize,
         (a, b): (&FlangePoint, &FlangePoint),
         mesh: &Mesh,
         stats: &mut Stats,
-    ) -> Result<(Option<(f64, FlangePoint)>, usize), FlangeBranchError> {
+    ) -> Result<(Option<FlangePoint>, usize), FlangeBranchError> {
+        let chord = b.u - a.u;
+        let c = chord / chord.norm();
+        let (va, vb) = (c.dot(&a.u), c.dot(&b.u));
         let mut sections = 0;
         let mut solve = |x: f64, guess: &V6, stats: &mut Stats| {
             sections += 1;
-            let value = family.v.0 + (family.v.1 - family.v.0) * x;
-            self.section(&family.c, value, guess, &family.orient, mesh, stats)
+            self.section(&c, va + (vb - va) * x, guess, &c, mesh, stats)
         };
         let pa = solve(0.0, &a.u, stats)?;
         let pb = solve(1.0, &b.u, stats)?;
@@ -1010,7 +1003,7 @@ impl<'a> Problem<'a> {
         // crosses the whole turn)
         let zero = root
             .filter(|r| r.best.x > 0.0 && r.best.x < 1.0)
-            .map(|r| (r.best.x, r.best.point));
+            .map(|r| r.best.point);
         Ok((zero, sections))
     }
 

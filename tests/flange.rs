@@ -100,9 +100,8 @@ fn fold_speed_on_uniform_amplitude_sections(
             g2 = gamma(x2);
         }
     }
-    let (x, g) = if g1 > g2 { (x1, g1) } else { (x2, g2) };
+    let g = g1.max(g2);
     let interior = gamma(eps0 * (1.0 - width)) < g && gamma(eps0 * (1.0 + width)) < g;
-    let _ = x;
     (p.speed_from_gamma(g * h.gamma0), interior)
 }
 

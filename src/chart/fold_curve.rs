@@ -55,7 +55,6 @@
 
 use crate::config::BranchSettings;
 use crate::engine;
-use crate::engine::accuracy;
 use crate::engine::step::{self, PredictorOrder};
 use crate::flange_branch::{self, FlangeBranchError, LocatedPoint, SpecialKind};
 use crate::hopf::{self, HopfError};
@@ -808,7 +807,7 @@ impl Curve<'_> {
 
     /// The fold of `n` (solved with the parameter fixed) solved again with the parameter fixed
     /// on its mesh refined ×1, ×2 and ×4, the speed and period extrapolated with their errors
-    /// ([`crate::engine::accuracy::richardson`]); `n`'s own point, without errors, if a level
+    /// ([`flange_branch::estimate`]); `n`'s own point, without errors, if a level
     /// fails or the levels do not converge.
     fn confirmed(&self, n: &Node, stats: &mut Stats) -> FoldCurvePoint {
         let refs = (n.period, n.gamma, n.value);
@@ -829,12 +828,9 @@ impl Curve<'_> {
             levels[i] = (speed, problem.period(&u));
             x = absolute(&problem, &u);
         }
-        let floor = |q: [f64; 3]| flange_branch::RELATIVE_FLOOR * q[2].abs();
-        let speeds = levels.map(|l| l.0);
-        let periods = levels.map(|l| l.1);
         let (Ok(speed), Ok(period)) = (
-            accuracy::richardson(speeds, floor(speeds)),
-            accuracy::richardson(periods, floor(periods)),
+            flange_branch::estimate(levels.map(|l| l.0)),
+            flange_branch::estimate(levels.map(|l| l.1)),
         ) else {
             return n.point.clone();
         };

@@ -42,18 +42,6 @@ const WIDENING: [f64; 12] = [
     1e-4, 1e-3, 1e-2, 0.1, 0.3, 0.6, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0,
 ];
 
-/// The sections `c·u = v0 + x (v1 − v0)`, `x ∈ [0, 1]` between two branch orbits (`v0`, `v1`
-/// their values of `c·u`), with the tangents oriented along `orient`.
-#[derive(Debug, Clone)]
-pub(super) struct Family {
-    /// Normal of the sections (scaled unknowns).
-    pub c: V6,
-    /// `c·u` at `x = 0` and `x = 1`.
-    pub v: (f64, f64),
-    /// Orientation of the tangents.
-    pub orient: V6,
-}
-
 /// A confirmed point: its estimates and the orbit on the finest level.
 pub(super) struct Confirmed {
     /// Forward speed (m/s).
@@ -104,16 +92,9 @@ impl Problem<'_> {
             let found = self.march_to_sign_change(&first, dir, length, k, mesh, stats)?;
             sections += found.1;
             if let Some((a, b)) = found.0 {
-                let chord = b.u - a.u;
-                let c = chord / chord.norm();
-                let family = Family {
-                    c,
-                    v: (c.dot(&a.u), c.dot(&b.u)),
-                    orient: c,
-                };
-                let (root, n) = self.zero_on_chord(&family, k, (&a, &b), mesh, stats)?;
+                let (root, n) = self.zero_on_chord(k, (&a, &b), mesh, stats)?;
                 sections += n;
-                if let Some((_, p)) = root {
+                if let Some(p) = root {
                     return Ok(Some((p, sections)));
                 }
                 // no zero strictly inside on the chord's sections: the sign change lies within
@@ -223,19 +204,23 @@ impl Problem<'_> {
     }
 }
 
+/// The estimate from one quantity's values on three consecutive levels (refined ×2 each),
+/// with [`RELATIVE_FLOOR`] of the finest as the least error: every confirmation of a located
+/// point (here, and the chart's rows) uses it.
+pub fn estimate(levels: [f64; 3]) -> Result<Estimate, accuracy::NotConverged> {
+    accuracy::richardson(levels, RELATIVE_FLOOR * levels[2].abs())
+}
+
 /// The speed, period and lateral amplitude estimates from three consecutive levels.
 fn estimates(levels: &[FlangePoint]) -> Result<(Estimate, Estimate, Estimate), String> {
     let at = |f: fn(&FlangePoint) -> f64| [f(&levels[0]), f(&levels[1]), f(&levels[2])];
-    let floor = |q: [f64; 3]| RELATIVE_FLOOR * q[2].abs();
-    let (speeds, periods) = (at(|p| p.speed), at(|p| p.period));
-    let speed = accuracy::richardson(speeds, floor(speeds))
-        .map_err(|e| format!("its speed does not converge: {e}"))?;
-    let period = accuracy::richardson(periods, floor(periods))
-        .map_err(|e| format!("its period does not converge: {e}"))?;
+    let speed =
+        estimate(at(|p| p.speed)).map_err(|e| format!("its speed does not converge: {e}"))?;
+    let period =
+        estimate(at(|p| p.period)).map_err(|e| format!("its period does not converge: {e}"))?;
     // the amplitude is the largest |z| over the orbit, interpolated between nodes: it converges
     // but not always at the integrator's order; richardson() falls back to the finest value
-    let amplitudes = at(|p| p.lateral_amplitude_m);
-    let amplitude = accuracy::richardson(amplitudes, floor(amplitudes))
+    let amplitude = estimate(at(|p| p.lateral_amplitude_m))
         .map_err(|e| format!("its amplitude does not converge: {e}"))?;
     Ok((speed, period, amplitude))
 }
