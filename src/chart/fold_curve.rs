@@ -55,8 +55,8 @@
 
 use crate::branch::flange::{self as flange_branch, FlangeBranchError, LocatedPoint, SpecialKind};
 use crate::config::BranchSettings;
-use crate::engine;
-use crate::engine::step::{self, PredictorOrder};
+use crate::control::Control;
+use crate::engine::trace::{self, End, Hyperplane};
 use crate::hopf::{self, HopfError};
 use crate::mesh::{Mesh, MeshSpec};
 use crate::model::flange::Flange;
@@ -385,6 +385,39 @@ struct Node {
     /// Unit tangent in absolute terms `(ds, dT, dΓ, dp)` scaled by this node's references.
     tangent: DVector<f64>,
     point: FoldCurvePoint,
+    /// The samples strictly between the fold before and this one (reported before it).
+    samples: Vec<FoldCurvePoint>,
+    /// This fold's own sample, if it is at a sample value (not reported).
+    own_sample: Option<FoldCurvePoint>,
+    /// The direction ends before this fold (which is not kept): its landing on the range end
+    /// or a sample after it failed, or it lies beyond the grazing point.
+    stop: Option<FoldCurveEnd>,
+}
+
+/// A corrected fold (a step of the loop, a sample, a landing, the start): its node (the tangent
+/// not yet set) and its unknowns scaled by `refs`.
+struct Step {
+    node: Node,
+    /// The scaled unknowns.
+    u: DVector<f64>,
+    /// `[J; ∇φ]` there: the shooting Jacobian and the fold condition's gradient.
+    rows: DMatrix<f64>,
+    /// Newton iterations (of both solves if the mesh was rebuilt).
+    iterations: usize,
+    /// The references `(T, Γ, p)` of the scaling.
+    refs: (f64, f64, f64),
+}
+
+impl trace::Corrected for Step {
+    fn u(&self) -> &DVector<f64> {
+        &self.u
+    }
+    fn rows(&self) -> &DMatrix<f64> {
+        &self.rows
+    }
+    fn iterations(&self) -> usize {
+        self.iterations
+    }
 }
 
 /// `(φ, v, w)`: the fold function and the bordered systems' solutions at an iterate.
@@ -489,18 +522,13 @@ fn null_vectors(jacobian: &DMatrix<f64>) -> Option<(DVector<f64>, DVector<f64>)>
     Some((u.column(k).into_owned(), vt.row(k).transpose().into_owned()))
 }
 
-/// The curve's unit tangent: the rows of `[J; ∇φ]` (the shooting Jacobian and the fold
-/// condition's gradient), bordered by `t_prev` ([`engine::tangent::tangent`]).
-fn tangent(
-    jacobian: &DMatrix<f64>,
-    grad: &DVector<f64>,
-    t_prev: &DVector<f64>,
-) -> Option<DVector<f64>> {
-    let n = t_prev.len();
+/// The curve's Jacobian `[J; ∇φ]`: the shooting Jacobian and the fold condition's gradient.
+fn rows(jacobian: &DMatrix<f64>, grad: &DVector<f64>) -> DMatrix<f64> {
+    let n = jacobian.ncols();
     let mut rows = DMatrix::zeros(n - 1, n);
     rows.view_mut((0, 0), (n - 2, n)).copy_from(jacobian);
     rows.set_row(n - 2, &grad.transpose());
-    engine::tangent::tangent(&rows, t_prev)
+    rows
 }
 
 impl<'a> Curve<'a> {
@@ -596,8 +624,7 @@ impl<'a> Curve<'a> {
     /// Solves the fold system from `guess` (absolute `(s, T, Γ, p)`) with the references of
     /// `refs`, on the mesh built from `reference` (its nodes), with the seventh equation `last`
     /// (in the scaled unknowns of those references), then once more on the converged orbit's
-    /// own mesh if that differs. `t_prev` (scaled) orients the new tangent.
-    #[allow(clippy::too_many_arguments)]
+    /// own mesh if that differs.
     fn solve(
         &self,
         refs: (f64, f64, f64),
@@ -605,17 +632,17 @@ impl<'a> Curve<'a> {
         guess: &DVector<f64>,
         last: &Constraint,
         border: &(DVector<f64>, DVector<f64>),
-        t_prev: &DVector<f64>,
         stats: &mut Stats,
-    ) -> Result<(Node, f64), CorrectorError> {
+    ) -> Result<Step, CorrectorError> {
         let flange = self.flange(guess[6]);
         let mut mesh = match reference.1.len() {
             0 => reference.0.clone(),
             _ => Mesh::graded(&flange, reference.1, &self.spec),
         };
         let mut problem = self.problem(refs, &mesh);
-        let u0 = scaled(&problem, guess);
-        let mut out = self.solve_on(&problem, u0.clone(), last, border, stats)?;
+        let u0 = self.scaled(refs, guess);
+        let mut out = self.solve_on(&problem, u0, last, border, stats)?;
+        let mut iterations = out.sol.iterations;
         let value = problem.free_value(&out.sol.u, 1);
         let own = Mesh::graded(&self.flange(value), &out.sol.eval.nodes, &self.spec);
         if own != mesh {
@@ -623,6 +650,7 @@ impl<'a> Curve<'a> {
             problem = self.problem(refs, &mesh);
             let u1 = out.sol.u.clone();
             out = self.solve_on(&problem, u1, last, border, stats)?;
+            iterations += out.sol.iterations;
         }
         let Solved {
             sol,
@@ -630,12 +658,6 @@ impl<'a> Curve<'a> {
             grad,
             fold: (phi, v, w),
         } = out;
-        let dist = (&sol.u - &u0).norm() / sol.u.norm();
-        let singular = CorrectorError::Singular {
-            iteration: sol.iterations,
-            gamma: problem.gamma(&sol.u),
-        };
-        let t = tangent(&sol.eval.jacobian, &grad, t_prev).ok_or(singular)?;
         let point = self.point(&problem, &sol, &ex, phi, stats)?;
         let node = Node {
             s: problem.state(&sol.u),
@@ -645,26 +667,55 @@ impl<'a> Curve<'a> {
             nodes: sol.eval.nodes.clone(),
             mesh,
             border: (&w / w.norm(), &v / v.norm()),
-            tangent: absolute(&problem, &t),
+            tangent: DVector::zeros(7),
             point,
+            samples: Vec::new(),
+            own_sample: None,
+            stop: None,
         };
-        Ok((node, dist))
+        Ok(Step {
+            node,
+            rows: rows(&sol.eval.jacobian, &grad),
+            u: sol.u,
+            iterations,
+            refs,
+        })
     }
-}
 
-/// The scaled unknowns of absolute `x = (s, T, Γ, p)` in `problem`.
-fn scaled(problem: &OrbitProblem<'_>, x: &DVector<f64>) -> DVector<f64> {
-    let s = State::new(x[0], x[1], x[2], x[3]);
-    problem.unknowns(&s, x[4], &[x[5], x[6]])
-}
+    /// The unit tangent of `step` ([`crate::engine::tangent::tangent`] of its rows), oriented
+    /// along `t_prev` (scaled as `step`).
+    fn tangent(&self, step: &Step, t_prev: &DVector<f64>) -> Result<DVector<f64>, CorrectorError> {
+        crate::engine::tangent::tangent(&step.rows, t_prev).ok_or(CorrectorError::Singular {
+            iteration: step.iterations,
+            gamma: step.node.gamma,
+        })
+    }
 
-/// The absolute `(s, T, Γ, p)` of scaled `u` (or of a scaled direction: the map is linear)
-/// in a problem with Γ and then the parameter free.
-fn absolute(problem: &OrbitProblem<'_>, u: &DVector<f64>) -> DVector<f64> {
-    let s = problem.state(u);
-    let (t, g) = (problem.period(u), problem.gamma(u));
-    let p = problem.free_value(u, 1);
-    DVector::from_column_slice(&[s[0], s[1], s[2], s[3], t, g, p])
+    /// `step` with its unit tangent oriented along `t_prev` (scaled as `step`), as a node.
+    fn oriented(&self, step: Step, t_prev: &DVector<f64>) -> Result<Node, CorrectorError> {
+        let t = self.tangent(&step, t_prev)?;
+        let mut node = step.node;
+        node.tangent = self.absolute(step.refs, &t);
+        Ok(node)
+    }
+
+    /// The factors of the scaled unknowns with the references `refs` (period, Γ, value):
+    /// `x_k = u_k·f_k` in absolute terms `(s, T, Γ, p)` (the problem's own scaling).
+    fn factors(&self, (period, gamma, value): (f64, f64, f64)) -> DVector<f64> {
+        let s = self.scale;
+        DVector::from_column_slice(&[s, s, s, s, period, gamma, value_ref(value)])
+    }
+
+    /// The scaled unknowns of absolute `x = (s, T, Γ, p)` with the references `refs`.
+    fn scaled(&self, refs: (f64, f64, f64), x: &DVector<f64>) -> DVector<f64> {
+        x.component_div(&self.factors(refs))
+    }
+
+    /// The absolute `(s, T, Γ, p)` of scaled `u` (or of a scaled direction: the map is
+    /// linear) with the references `refs`.
+    fn absolute(&self, refs: (f64, f64, f64), u: &DVector<f64>) -> DVector<f64> {
+        u.component_mul(&self.factors(refs))
+    }
 }
 
 /// The reference of a parameter value (itself, or 1 at 0).
@@ -696,15 +747,13 @@ impl Node {
     }
 }
 
-/// What a run of the curve reports to and asks of its caller.
+/// What a run of the curve reports to and asks of its caller: the control of its traces
+/// (each accepted fold reported after the samples solved on its step; cancel asked before
+/// every step).
 struct Run<'r> {
-    settings: &'r FoldCurveSettings,
-    range: (f64, f64),
-    samples: &'r [f64],
     progress: &'r mut dyn FnMut(&FoldCurveProgress<'_>),
     cancelled: &'r dyn Fn() -> bool,
     points_done: usize,
-    stats: Stats,
 }
 
 impl Run<'_> {
@@ -717,6 +766,28 @@ impl Run<'_> {
     }
 }
 
+impl Control<Node> for &mut Run<'_> {
+    fn cancelled(&self) -> bool {
+        (self.cancelled)()
+    }
+    fn observe(&mut self, node: &Node) {
+        for sample in &node.samples {
+            self.report(sample);
+        }
+        if node.stop.is_none() {
+            self.report(&node.point);
+        }
+    }
+}
+
+/// What the curve is asked for besides its start: the range and the sample values.
+#[derive(Clone, Copy)]
+struct Wanted<'r> {
+    settings: &'r FoldCurveSettings,
+    range: (f64, f64),
+    samples: &'r [f64],
+}
+
 /// One direction of the curve: its nodes in order from the start, the samples on it, its end.
 struct Direction {
     nodes: Vec<Node>,
@@ -724,68 +795,168 @@ struct Direction {
     end: FoldCurveEnd,
 }
 
-impl Curve<'_> {
-    /// One pseudo-arclength step of length `step` (in all seven scaled unknowns) from `node`
-    /// along its tangent: the new node and the relative predictor error.
-    fn advance(
-        &self,
-        node: &Node,
-        step: f64,
-        stats: &mut Stats,
-    ) -> Result<(Node, f64), CorrectorError> {
-        let problem = self.problem(node.refs(), &node.mesh);
-        let u = scaled(&problem, &node.x());
-        let t = scaled(&problem, &node.tangent);
-        let t = &t / t.norm();
-        let u_pred = &u + &t * step;
-        let last = Constraint {
-            value: t.dot(&u_pred),
-            c: t.clone(),
+/// One direction of the fold curve as a curve of the engine's loop ([`trace::trace`], the
+/// line predictor: each step's mesh is built from the last fold's nodes). Its unknowns are
+/// scaled by the last accepted fold's own period, Γ and parameter value, moved to each new
+/// fold ([`trace::Curve::rescale`]), so that every step is relative; the fold condition is
+/// re-linearised per iterate inside each correction.
+struct Tracer<'c, 'a> {
+    curve: &'c Curve<'a>,
+    wanted: Wanted<'c>,
+    /// The last accepted fold (the start first) and the one before it.
+    last: Node,
+    prev: Option<Node>,
+    /// The largest `max|z|` so far.
+    largest: f64,
+    stats: &'c mut Stats,
+}
+
+impl trace::Curve for Tracer<'_, '_> {
+    type Solved = Step;
+    type Point = Node;
+    type Special = ();
+    type Failure = CorrectorError;
+    type Error = CorrectorError;
+    type Bound = FoldCurveEnd;
+
+    /// The fold system from `guess` with `plane`, on the mesh graded from the last fold.
+    fn correct(&mut self, guess: DVector<f64>, plane: &Hyperplane) -> Result<Step, CorrectorError> {
+        let n = &self.last;
+        let refs = n.refs();
+        let guess = self.curve.absolute(refs, &guess);
+        let reference = (&n.mesh, n.nodes.as_slice());
+        self.curve
+            .solve(refs, reference, &guess, plane, &n.border, self.stats)
+    }
+
+    fn start_failed(&mut self, cause: CorrectorError) -> CorrectorError {
+        cause
+    }
+
+    /// A step beyond the range lands on its end (solved there with the parameter fixed); if
+    /// that fails, the direction ends without the step.
+    fn land(
+        &mut self,
+        _: &DVector<f64>,
+        mut solved: Step,
+        tangent: DVector<f64>,
+        _: (&DVector<f64>, &Hyperplane),
+    ) -> (Step, DVector<f64>, Option<FoldCurveEnd>) {
+        let (lo, hi) = self.wanted.range;
+        let value = solved.node.value;
+        let bound = match value {
+            v if v > hi => hi,
+            v if v < lo => lo,
+            _ => return (solved, tangent, None),
         };
-        let guess = absolute(&problem, &u_pred);
-        let reference = (&node.mesh, node.nodes.as_slice());
-        self.solve(
-            node.refs(),
-            reference,
-            &guess,
-            &last,
-            &node.border,
-            &t,
-            stats,
-        )
+        solved.node.tangent = self.curve.absolute(solved.refs, &tangent);
+        match self
+            .curve
+            .at_value(&self.last, &solved.node, bound, self.stats)
+        {
+            Ok((landed, t)) => {
+                let end = FoldCurveEnd::RangeEnd {
+                    parameter_value: bound,
+                };
+                (landed, t, Some(end))
+            }
+            Err(error) => {
+                let end = self.failed(error);
+                solved.node.stop = Some(end.clone());
+                (solved, tangent, Some(end))
+            }
+        }
     }
 
-    /// The fold at parameter value `value` between nodes `a` and `b` (the parameter fixed).
-    fn at_value(
-        &self,
-        a: &Node,
-        b: &Node,
-        value: f64,
-        stats: &mut Stats,
-    ) -> Result<Node, CorrectorError> {
-        let x = (value - a.value) / (b.value - a.value);
-        let guess = a.x() + (b.x() - a.x()) * x;
-        let near = if x < 0.5 { a } else { b };
-        // the parameter's reference is the value itself: u_p = 1 gives it exactly
-        let refs = (near.period, near.gamma, value);
-        let problem = self.problem(refs, &near.mesh);
-        let last = Constraint::fixed(7, 6, value / value_ref(value));
-        let t = scaled(&problem, &near.tangent);
-        let reference = (&near.mesh, near.nodes.as_slice());
-        self.solve(refs, reference, &guess, &last, &near.border, &t, stats)
-            .map(|(n, _)| n)
+    /// The accepted fold with its tangent and the samples solved between the last one and it;
+    /// a fold beyond the flange's first contact ends the direction at the last one, grazing.
+    fn point(&mut self, s: &Step, t: &DVector<f64>, _: f64) -> Result<Node, CorrectorError> {
+        let mut node = s.node.clone();
+        node.tangent = self.curve.absolute(s.refs, t);
+        if node.stop.is_none() && self.curve.passes_contact(&self.last, &node) {
+            node.stop = Some(self.curve.grazing_end(&self.last));
+        }
+        if node.stop.is_none() {
+            if let Err(error) = self.samples_between(&mut node) {
+                node.stop = Some(self.failed(error));
+            }
+        }
+        self.largest = self.largest.max(node.point.lateral_amplitude);
+        self.prev = Some(std::mem::replace(&mut self.last, node.clone()));
+        Ok(node)
     }
 
-    /// The samples strictly between `a` and `b`'s values, solved, then `b` itself if it is at
-    /// one.
-    fn samples_between(
-        &self,
-        a: &Node,
-        b: &Node,
-        run: &mut Run<'_>,
-    ) -> Result<Vec<FoldCurvePoint>, CorrectorError> {
-        let mut out = Vec::new();
-        let mut wanted: Vec<f64> = run
+    /// A failed follow-up solve, or the Bautin end once the fold orbit has shrunk below
+    /// [`FoldCurveSettings::bautin_amplitude`].
+    fn bound(&self, node: &Node) -> Option<FoldCurveEnd> {
+        if node.stop.is_some() {
+            return node.stop.clone();
+        }
+        let prev = self.prev.as_ref()?;
+        let tiny = node.point.lateral_amplitude < self.wanted.settings.bautin_amplitude;
+        (tiny && Curve::shrinking(Some(prev), node, self.largest))
+            .then(|| self.curve.bautin(prev, node))
+    }
+
+    fn detect(&mut self, _: &Node, _: &Node, _: usize) -> Option<()> {
+        None
+    }
+
+    /// None: the fold system's Newton takes 5 to 7 iterations at any step (its fold condition's
+    /// gradient is a difference, good to ~1e-8), so the iteration count says nothing of the
+    /// step (with the rule, the steps near the bound (76) shrank to 1e-5 and stayed there).
+    fn slow_newton(&self) -> Option<(usize, f64)> {
+        None
+    }
+
+    /// The references move to the fold just accepted.
+    fn rescale(&mut self, s: &Step) -> Option<DVector<f64>> {
+        let to = self.curve.factors(self.last.refs());
+        Some(self.curve.factors(s.refs).component_div(&to))
+    }
+}
+
+impl Tracer<'_, '_> {
+    /// The direction's end when a follow-up solve of the last step failed.
+    fn failed(&self, error: CorrectorError) -> FoldCurveEnd {
+        FoldCurveEnd::Failed {
+            parameter_value: self.last.value,
+            error,
+        }
+    }
+
+    /// The direction's end from the loop's.
+    fn end(&self, end: End<FoldCurveEnd, CorrectorError>) -> FoldCurveEnd {
+        let parameter_value = self.last.value;
+        match end {
+            End::Bound(e) => e,
+            End::MaxPoints => FoldCurveEnd::MaxPoints { parameter_value },
+            End::Cancelled => FoldCurveEnd::Cancelled { parameter_value },
+            End::StepTooSmall { cause, .. } => self.gave_up(cause),
+            End::SingularTangent => self.gave_up(CorrectorError::Singular {
+                iteration: 0,
+                gamma: self.last.gamma,
+            }),
+        }
+    }
+
+    /// Where the corrector kept failing: a Bautin point if the fold orbit was shrinking, the
+    /// grazing end if it just grazes the flange, else a failure.
+    fn gave_up(&self, error: CorrectorError) -> FoldCurveEnd {
+        let last = &self.last;
+        match &self.prev {
+            Some(p) if Curve::shrinking(Some(p), last, self.largest) => self.curve.bautin(p, last),
+            _ if self.curve.grazing(last) => self.curve.grazing_end(last),
+            _ => self.failed(error),
+        }
+    }
+
+    /// The samples strictly between the last fold's value and `b`'s, solved with the
+    /// parameter fixed and confirmed (into `b.samples`), then `b`'s own if it is at one.
+    fn samples_between(&mut self, b: &mut Node) -> Result<(), CorrectorError> {
+        let a = &self.last;
+        let mut wanted: Vec<f64> = self
+            .wanted
             .samples
             .iter()
             .copied()
@@ -794,15 +965,123 @@ impl Curve<'_> {
         // in the order the curve passes them
         wanted.sort_by(|x, y| ((x - a.value).abs()).total_cmp(&(y - a.value).abs()));
         for v in wanted {
-            let n = self.at_value(a, b, v, &mut run.stats)?;
-            let point = self.confirmed(&n, &mut run.stats);
-            run.report(&point);
-            out.push(point);
+            let (n, _) = self.curve.at_value(a, b, v, self.stats)?;
+            b.samples.push(self.curve.confirmed(&n.node, self.stats));
         }
-        if run.samples.contains(&b.value) {
-            out.push(self.confirmed(b, &mut run.stats));
+        if self.wanted.samples.contains(&b.value) {
+            b.own_sample = Some(self.curve.confirmed(b, self.stats));
         }
-        Ok(out)
+        Ok(())
+    }
+}
+
+impl Curve<'_> {
+    /// Follows the curve from `start` with the parameter moving in the direction of `sign`.
+    fn direction(
+        &self,
+        start: &Node,
+        sign: f64,
+        wanted: Wanted<'_>,
+        run: &mut Run<'_>,
+        stats: &mut Stats,
+    ) -> Direction {
+        let mut node = start.clone();
+        if node.tangent[6] * sign < 0.0 {
+            node.tangent = -&node.tangent;
+        }
+        let refs = node.refs();
+        let u = self.scaled(refs, &node.x());
+        let t = self.scaled(refs, &node.tangent);
+        let tangent = &t / t.norm();
+        let settings = trace::Settings {
+            predictor: trace::Predictor::Line,
+            first_step: wanted.settings.initial_step,
+            step_cap: wanted.settings.max_step,
+            min_step: MIN_STEP,
+            // the start is the first point
+            max_points: wanted.settings.max_points.saturating_add(1),
+        };
+        let mut tracer = Tracer {
+            curve: self,
+            wanted,
+            last: node.clone(),
+            prev: None,
+            largest: node.point.lateral_amplitude,
+            stats,
+        };
+        let start = trace::Start::Accepted {
+            points: vec![node],
+            u,
+            tangent,
+        };
+        let (mut nodes, end) = match trace::trace(&mut tracer, start, &settings, run) {
+            Ok(out) => (out.points, tracer.end(out.end)),
+            Err(error) => (Vec::new(), tracer.failed(error)),
+        };
+        nodes.retain(|n| n.stop.is_none());
+        nodes.drain(..nodes.len().min(1));
+        let samples = nodes
+            .iter_mut()
+            .flat_map(|n| {
+                std::mem::take(&mut n.samples)
+                    .into_iter()
+                    .chain(n.own_sample.take())
+            })
+            .collect();
+        Direction {
+            nodes,
+            samples,
+            end,
+        }
+    }
+
+    /// The start fold: `located` re-solved on the extended system with the parameter fixed at
+    /// its value in the base parameters.
+    fn start(&self, located: &LocatedPoint, stats: &mut Stats) -> Result<Node, CorrectorError> {
+        let o = &located.orbit;
+        let value = self.model.get(self.base);
+        let s = o.initial_state;
+        let x = DVector::from_column_slice(&[s[0], s[1], s[2], s[3], o.period, o.gamma, value]);
+        let refs = (o.period, o.gamma, value);
+        let problem = self.problem(refs, &o.mesh);
+        let ev = problem
+            .evaluate(&self.scaled(refs, &x), None, stats)
+            .map_err(|source| CorrectorError::Evaluation {
+                iteration: 0,
+                source,
+            })?;
+        let singular = CorrectorError::Singular {
+            iteration: 0,
+            gamma: o.gamma,
+        };
+        let border = null_vectors(&ev.jacobian).ok_or(singular)?;
+        let last = Constraint::fixed(7, 6, value / value_ref(value));
+        let mut towards_larger = DVector::zeros(7);
+        towards_larger[6] = 1.0;
+        let reference = (&o.mesh, o.nodes.as_slice());
+        let step = self.solve(refs, reference, &x, &last, &border, stats)?;
+        self.oriented(step, &towards_larger)
+    }
+
+    /// The fold at parameter value `value` between nodes `a` and `b` (the parameter fixed), and
+    /// its unit tangent (scaled as the fold, oriented as the nearer node's).
+    fn at_value(
+        &self,
+        a: &Node,
+        b: &Node,
+        value: f64,
+        stats: &mut Stats,
+    ) -> Result<(Step, DVector<f64>), CorrectorError> {
+        let x = (value - a.value) / (b.value - a.value);
+        let guess = a.x() + (b.x() - a.x()) * x;
+        let near = if x < 0.5 { a } else { b };
+        // the parameter's reference is the value itself: u_p = 1 gives it exactly
+        let refs = (near.period, near.gamma, value);
+        let last = Constraint::fixed(7, 6, value / value_ref(value));
+        let reference = (&near.mesh, near.nodes.as_slice());
+        let step = self.solve(refs, reference, &guess, &last, &near.border, stats)?;
+        let t = self.tangent(&step, &self.scaled(refs, &near.tangent))?;
+        Ok((step, t))
     }
 
     /// The fold of `n` (solved with the parameter fixed) solved again with the parameter fixed
@@ -817,7 +1096,7 @@ impl Curve<'_> {
         for (i, r) in flange_branch::LEVELS.into_iter().enumerate() {
             let mesh = n.mesh.refined(r);
             let problem = self.problem(refs, &mesh);
-            let u0 = scaled(&problem, &x);
+            let u0 = self.scaled(refs, &x);
             let Ok(out) = self.solve_on(&problem, u0, &last, &n.border, stats) else {
                 return n.point.clone();
             };
@@ -826,7 +1105,7 @@ impl Curve<'_> {
             let u = &out.sol.u + &out.sol.update;
             let speed = problem.params_at(&u).speed_from_gamma(problem.gamma(&u));
             levels[i] = (speed, problem.period(&u));
-            x = absolute(&problem, &u);
+            x = self.absolute(refs, &u);
         }
         let (Ok(speed), Ok(period)) = (
             flange_branch::estimate(levels.map(|l| l.0)),
@@ -871,6 +1150,16 @@ impl Curve<'_> {
         !f.is_none() && (node.point.lateral_amplitude / f.d - 1.0).abs() < 1e-3
     }
 
+    /// Whether the fold orbit passes the flange's first contact from `a` to `b` (`max|z| − d`
+    /// changes sign): the fold set by the contact ends where its orbit grazes the flange
+    /// (passing the grazing point is left open, `docs/decisions/fold-curve.md`).
+    fn passes_contact(&self, a: &Node, b: &Node) -> bool {
+        let (fa, fb) = (self.flange(a.value), self.flange(b.value));
+        !fa.is_none()
+            && !fb.is_none()
+            && (a.point.lateral_amplitude - fa.d) * (b.point.lateral_amplitude - fb.d) < 0.0
+    }
+
     /// The grazing end at `node`, with the Hopf point there.
     fn grazing_end(&self, node: &Node) -> FoldCurveEnd {
         let hopf = hopf::analyse(&self.model.with(self.base, node.value));
@@ -892,147 +1181,6 @@ impl Curve<'_> {
                 && last.point.lateral_amplitude < 0.1 * largest
         })
     }
-}
-
-impl Curve<'_> {
-    /// Follows the curve from `start` with the parameter moving in the direction of `sign`.
-    fn direction(&self, start: &Node, sign: f64, run: &mut Run<'_>) -> Direction {
-        let mut node = start.clone();
-        if node.tangent[6] * sign < 0.0 {
-            node.tangent = -&node.tangent;
-        }
-        let (mut nodes, mut samples) = (Vec::new(), Vec::new());
-        let mut prev: Option<Node> = None;
-        let mut largest = node.point.lateral_amplitude;
-        let mut step = run.settings.initial_step;
-        let end = loop {
-            let here = node.value;
-            if (run.cancelled)() {
-                break FoldCurveEnd::Cancelled {
-                    parameter_value: here,
-                };
-            }
-            if nodes.len() >= run.settings.max_points {
-                break FoldCurveEnd::MaxPoints {
-                    parameter_value: here,
-                };
-            }
-            let (next, dist) = match self.advance(&node, step, &mut run.stats) {
-                Ok(x) => x,
-                Err(error) => {
-                    step *= 0.5;
-                    if step >= MIN_STEP {
-                        continue;
-                    }
-                    break match &prev {
-                        Some(p) if Self::shrinking(Some(p), &node, largest) => {
-                            self.bautin(p, &node)
-                        }
-                        _ if self.grazing(&node) => self.grazing_end(&node),
-                        _ => FoldCurveEnd::Failed {
-                            parameter_value: here,
-                            error,
-                        },
-                    };
-                }
-            };
-            match self.accept(&node, next, run, &mut samples) {
-                Ok(Accepted::Continue(next)) => {
-                    largest = largest.max(next.point.lateral_amplitude);
-                    let tiny = next.point.lateral_amplitude < run.settings.bautin_amplitude;
-                    nodes.push((*next).clone());
-                    prev = Some(std::mem::replace(&mut node, *next));
-                    if tiny && Self::shrinking(prev.as_ref(), &node, largest) {
-                        break self.bautin(prev.as_ref().expect("set"), &node);
-                    }
-                }
-                Ok(Accepted::RangeEnd(last, bound)) => {
-                    nodes.push(*last);
-                    break FoldCurveEnd::RangeEnd {
-                        parameter_value: bound,
-                    };
-                }
-                Err(error) => {
-                    break FoldCurveEnd::Failed {
-                        parameter_value: here,
-                        error,
-                    }
-                }
-            }
-            let factor = step::factor(dist, PredictorOrder::Line, 0, None);
-            step = (step * factor).min(run.settings.max_step);
-        };
-        Direction {
-            nodes,
-            samples,
-            end,
-        }
-    }
-
-    /// A converged step from `node` to `next`: the samples passed, and the range end solved
-    /// exactly if `next` is beyond it.
-    fn accept(
-        &self,
-        node: &Node,
-        next: Node,
-        run: &mut Run<'_>,
-        samples: &mut Vec<FoldCurvePoint>,
-    ) -> Result<Accepted, CorrectorError> {
-        let (lo, hi) = run.range;
-        let bound = if next.value > hi {
-            Some(hi)
-        } else if next.value < lo {
-            Some(lo)
-        } else {
-            None
-        };
-        let last = match bound {
-            Some(b) => self.at_value(node, &next, b, &mut run.stats)?,
-            None => next,
-        };
-        samples.extend(self.samples_between(node, &last, run)?);
-        run.report(&last.point);
-        Ok(match bound {
-            Some(b) => Accepted::RangeEnd(Box::new(last), b),
-            None => Accepted::Continue(Box::new(last)),
-        })
-    }
-
-    /// The start fold: `located` re-solved on the extended system with the parameter fixed at
-    /// its value in the base parameters.
-    fn start(&self, located: &LocatedPoint, stats: &mut Stats) -> Result<Node, CorrectorError> {
-        let o = &located.orbit;
-        let value = self.model.get(self.base);
-        let s = o.initial_state;
-        let x = DVector::from_column_slice(&[s[0], s[1], s[2], s[3], o.period, o.gamma, value]);
-        let refs = (o.period, o.gamma, value);
-        let problem = self.problem(refs, &o.mesh);
-        let ev = problem
-            .evaluate(&scaled(&problem, &x), None, stats)
-            .map_err(|source| CorrectorError::Evaluation {
-                iteration: 0,
-                source,
-            })?;
-        let singular = CorrectorError::Singular {
-            iteration: 0,
-            gamma: o.gamma,
-        };
-        let border = null_vectors(&ev.jacobian).ok_or(singular)?;
-        let last = Constraint::fixed(7, 6, value / value_ref(value));
-        let mut towards_larger = DVector::zeros(7);
-        towards_larger[6] = 1.0;
-        let reference = (&o.mesh, o.nodes.as_slice());
-        self.solve(refs, reference, &x, &last, &border, &towards_larger, stats)
-            .map(|(n, _)| n)
-    }
-}
-
-/// A step's outcome.
-enum Accepted {
-    /// Inside the range: go on from here.
-    Continue(Box<Node>),
-    /// The range end, solved there.
-    RangeEnd(Box<Node>, f64),
 }
 
 /// The located folds of the flanged branch at `params`, lowest speed first.
@@ -1148,27 +1296,29 @@ pub fn fold_curve(
         scale: if flange.is_none() { 1.0 } else { flange.d },
     };
     let mut run = Run {
-        settings,
-        range,
-        samples: request.samples,
         progress,
         cancelled,
         points_done: 0,
-        stats: Stats::default(),
     };
+    let wanted = Wanted {
+        settings,
+        range,
+        samples: request.samples,
+    };
+    let mut stats = Stats::default();
     let start = curve
-        .start(&located, &mut run.stats)
+        .start(&located, &mut stats)
         .map_err(FoldCurveError::Start)?;
     run.report(&start.point);
     // the start at a sample value is a sample: confirmed like the others
     let start_sample = request
         .samples
         .contains(&start.value)
-        .then(|| curve.confirmed(&start, &mut run.stats));
+        .then(|| curve.confirmed(&start, &mut stats));
     let towards_from = if from < to { -1.0 } else { 1.0 };
-    let a = curve.direction(&start, towards_from, &mut run);
-    let b = curve.direction(&start, -towards_from, &mut run);
-    Ok(assemble(model, (start, start_sample), a, b, run.stats))
+    let a = curve.direction(&start, towards_from, wanted, &mut run, &mut stats);
+    let b = curve.direction(&start, -towards_from, wanted, &mut run, &mut stats);
+    Ok(assemble(model, (start, start_sample), a, b, stats))
 }
 
 /// The curve from its two directions (`a` towards `from`, `b` towards `to`) and its start (with

@@ -7,12 +7,15 @@
 //! One step: the step length is capped at [`Settings::step_cap`]`·max(|u|, 1)`; the predictor
 //! is the cubic Hermite curve through the last two points with their unit tangents (error
 //! `O(step⁴)`), the tangent line when there is one point only; the prediction is corrected on
-//! the hyperplane normal to the last tangent through it; the tangent at the new point is
+//! the hyperplane normal to the last tangent through it (or on the curve's own section,
+//! [`Curve::section`]: the Hopf curve holds its parameter fixed); the tangent at the new point is
 //! [`super::tangent::tangent`] of the curve's Jacobian; the next step is
 //! [`super::step::factor`] of the predictor's relative error (at the predictor's order), or
 //! half the step after a failed correction, the trace ending below [`Settings::min_step`].
 //! The first point is corrected on the use's start hyperplane (for a periodic branch: fixed
-//! amplitude), not on an arclength condition.
+//! amplitude), not on an arclength condition. A curve may move its coordinates after each
+//! accepted point ([`Curve::rescale`]: the fold curve scales its unknowns by the point's own
+//! values).
 
 use super::step::{self, PredictorOrder, SLOW_NEWTON};
 use super::tangent::tangent;
@@ -93,6 +96,34 @@ pub trait Curve {
     ) -> (Self::Solved, V, Option<Self::Bound>) {
         let _ = (from, t_prev, plane);
         (solved, tangent, None)
+    }
+
+    /// The step's section: the prediction `predicted` (along `direction` from `from`: the unit
+    /// tangent; in [`locate`] the chord) and the hyperplane it is corrected on. The default is
+    /// the prediction and the hyperplane through it normal to `direction` (arclength). A curve
+    /// that is a graph over one unknown may hold that unknown fixed instead (natural
+    /// parameter), and end a step on a value it wants reached exactly (the Hopf curve's
+    /// samples).
+    fn section(&mut self, from: &V, direction: &V, predicted: V) -> (V, Hyperplane) {
+        let _ = from;
+        let plane = Hyperplane::through(direction, &predicted);
+        (predicted, plane)
+    }
+
+    /// The slow-corrector rule of the step length ([`super::step::factor`]): by default
+    /// [`SLOW_NEWTON`].
+    fn slow_newton(&self) -> Option<(usize, f64)> {
+        SLOW_NEWTON
+    }
+
+    /// New coordinates after the accepted `solved` (its step factor taken): the factors by
+    /// which every unknown is multiplied from now on (the loop's point, tangents and its
+    /// previous point alike, tangents normalised again), or `None` to keep them (the default).
+    /// For a curve whose unknowns are scaled by references it moves to each accepted point
+    /// (the fold curve: the point's own period, Γ and parameter value).
+    fn rescale(&mut self, solved: &Self::Solved) -> Option<V> {
+        let _ = solved;
+        None
     }
 
     /// The record of the accepted `solved`, reached with arclength `step` (0 for the start),
@@ -300,8 +331,9 @@ pub fn trace<C: Curve>(
 }
 
 impl<C: Curve> Walker<C> {
-    /// The prediction and its hyperplane: the start's, or the arclength one.
-    fn predictor(&self, kind: Predictor) -> (V, Hyperplane) {
+    /// The prediction and its hyperplane: the start's, or the curve's section of the step
+    /// ([`Curve::section`], by default the arclength one).
+    fn predictor(&self, curve: &mut C, kind: Predictor) -> (V, Hyperplane) {
         if let Some(plane) = &self.start {
             return (self.u.clone(), plane.clone());
         }
@@ -310,8 +342,7 @@ impl<C: Curve> Walker<C> {
             Predictor::Line => None,
         };
         let up = predict(&self.u, &self.t_prev, prev, self.step);
-        let plane = Hyperplane::through(&self.t_prev, &up);
-        (up, plane)
+        curve.section(&self.u, &self.t_prev, up)
     }
 
     fn step(
@@ -320,7 +351,7 @@ impl<C: Curve> Walker<C> {
         settings: &Settings,
     ) -> Result<Step<C::Bound, C::Failure>, C::Error> {
         self.step = self.step.min(settings.step_cap * self.u.norm().max(1.0));
-        let (u_pred, plane) = self.predictor(settings.predictor);
+        let (u_pred, plane) = self.predictor(curve, settings.predictor);
         self.steps_tried += 1;
         let first = self.start.is_some();
         let solved = match curve.correct(u_pred.clone(), &plane) {
@@ -352,7 +383,7 @@ impl<C: Curve> Walker<C> {
         }
         let bound = landed.or_else(|| curve.bound(&pt));
         self.points.push(pt);
-        self.advance(&solved, u_pred, t_new, settings.predictor);
+        self.advance(curve, &solved, u_pred, t_new, settings.predictor);
         Ok(Step::Accepted(bound))
     }
 
@@ -369,9 +400,17 @@ impl<C: Curve> Walker<C> {
         })
     }
 
-    /// Moves to the accepted `solved` with tangent `t_new`, adapting the step.
-    fn advance(&mut self, solved: &C::Solved, u_pred: V, t_new: V, kind: Predictor) {
-        let v = solved.u().clone();
+    /// Moves to the accepted `solved` with tangent `t_new`, adapting the step (and the
+    /// coordinates, if the curve moves them: [`Curve::rescale`]).
+    fn advance(
+        &mut self,
+        curve: &mut C,
+        solved: &C::Solved,
+        u_pred: V,
+        mut t_new: V,
+        kind: Predictor,
+    ) {
+        let mut v = solved.u().clone();
         if self.start.take().is_none() {
             // the predictor error is O(step^q): q = 4 for the Hermite curve, 2 for the line
             let order = match kind {
@@ -380,9 +419,16 @@ impl<C: Curve> Walker<C> {
                 Predictor::Line => PredictorOrder::Line,
             };
             let dist = (&v - &u_pred).norm() / v.norm();
-            self.step *= step::factor(dist, order, solved.iterations(), SLOW_NEWTON);
+            self.step *= step::factor(dist, order, solved.iterations(), curve.slow_newton());
         }
         // (the start was corrected on its own hyperplane: no previous point yet)
+        if let Some(r) = curve.rescale(solved) {
+            let unit = |t: V| &t / t.norm();
+            v.component_mul_assign(&r);
+            t_new = unit(t_new.component_mul(&r));
+            self.u.component_mul_assign(&r);
+            self.t_prev = unit(self.t_prev.component_mul(&r));
+        }
         let u = std::mem::replace(&mut self.u, v);
         let t_prev = std::mem::replace(&mut self.t_prev, t_new);
         self.prev = (self.points.len() > 1).then_some((u, t_prev));
@@ -414,7 +460,8 @@ pub fn predict(u: &V, t: &V, prev: Option<&(V, V)>, step: f64) -> V {
 /// Locates a zero of the test function `test` between two accepted points `a` and `b` of
 /// `curve` (their unknowns and test values of opposite sign) by [`super::roots::illinois`] on
 /// sections normal to their chord: the section at `θ ∈ (0, 1)` is the hyperplane through
-/// `a + θ(b − a)` normal to `b − a`, corrected from that interpolation (one fixed
+/// `a + θ(b − a)` normal to `b − a` ([`Curve::section`] with the chord as the direction: a
+/// curve with sections of its own uses those), corrected from that interpolation (one fixed
 /// discretisation: the curve's own), and `test` is evaluated at the corrected point with its
 /// unit tangent oriented along the chord. `Ok(None)` if the values do not bracket a zero; the
 /// root's `point` is `None` only if an end was best.
@@ -442,8 +489,7 @@ where
         point: None,
     };
     illinois(lo, hi, tol, |theta, _, _| {
-        let at = a + &chord * theta;
-        let plane = Hyperplane::through(&chord, &at);
+        let (at, plane) = curve.section(a, &chord, a + &chord * theta);
         let solved = curve.correct(at, &plane)?;
         let f = match tangent(solved.rows(), &chord) {
             Some(t) => test(&solved, &t),
