@@ -3,26 +3,29 @@
 //! (generalised Hopf) points located.
 //!
 //! `x = 0` is an equilibrium for every parameter value, so the Hopf curve is the solution set of
-//! the bordered eigen-system `(A(Γ; λ) − iβI) v = 0, v_k = 1` in `(Γ, β, v, λ)`. It is followed
-//! by predictor–corrector continuation: the tangent `d(Γ, β, v)/dλ` from the linearised system
-//! (`∂A/∂λ` by a central difference; exact for the laws here, where `A` is affine in each
-//! parameter), the predictor along it, and Newton on the bordered system at the new `λ` as the
-//! corrector ([`crate::hopf::analyse_from`]: the same code as the one-parameter Hopf point, from
-//! the predictor instead of a scan of the spectrum). The curve is a graph over `λ` (the closed
-//! form (57) gives one Γ0 per parameter set), so it is continued in `λ` itself; it ends where the
-//! Hopf point ceases to exist (a rule of the parameter table fails, or the corrector loses it).
+//! the bordered eigen-system `(A(Γ; λ) − iβI) v = 0, v_k = 1` in `(λ, Γ, β, v)`. It is followed
+//! by the engine's loop ([`crate::engine::trace::trace`]): the tangent from the system's
+//! Jacobian (`∂A/∂λ` by a central difference; exact for the laws here, where `A` is affine in
+//! each parameter), the line predictor, and Newton on the bordered system at the predicted `λ`
+//! as the corrector ([`crate::hopf::analyse_from`]: the same code as the one-parameter Hopf
+//! point, from the predictor instead of a scan of the spectrum). The curve is a graph over `λ`
+//! (the closed form (57) gives one Γ0 per parameter set), so each step's section holds `λ` fixed
+//! (natural parameter) and a step that would pass the next sample value ends on it; it ends
+//! where the Hopf point ceases to exist (a rule of the parameter table fails, or the corrector
+//! loses it, at the loop's smallest step).
 //!
-//! **Bautin points**: where `l1` changes sign between two accepted points, the Illinois method
-//! (a safeguarded secant) on `l1(λ)` along the curve (each evaluation one predictor–corrector
-//! step from the nearer point) locates `l1 = 0` to 1e-12 relative in `λ`, and Kuznetsov's
-//! second Lyapunov coefficient is evaluated there ([`crate::hopf::second_lyapunov`]).
+//! **Bautin points**: where `l1` changes sign between two accepted points, the engine's
+//! location ([`crate::engine::trace::locate`]: the Illinois method on the sections of fixed `λ`
+//! between them, each corrected from the chord) locates `l1 = 0` to 1e-13 relative in `λ`, and
+//! Kuznetsov's second Lyapunov coefficient is evaluated there ([`crate::hopf::second_lyapunov`]).
 
 use crate::config::{Config, ParamError, ParamSpec};
 use crate::control::Control;
-use crate::engine::roots::{self, Sample, Tolerances};
+use crate::engine::roots::Tolerances;
+use crate::engine::trace::{self, End, Hyperplane, V};
 use crate::hopf::{self, CVec4, HopfError, HopfPoint};
 use crate::model::{Mat4, VectorField, WheelsetParams};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::DMatrix;
 use num_complex::Complex64 as C64;
 use serde::Serialize;
 
@@ -132,32 +135,108 @@ pub fn with_value(base: &WheelsetParams, spec: &ParamSpec, value: f64) -> Wheels
 /// Newton's relative change of (Γ, β) from the predictor above which a step is halved (the
 /// corrector may have jumped to another eigenpair).
 const MAX_PREDICTOR_ERROR: f64 = 0.05;
-/// Most halvings of one step before the curve is declared lost.
-const MAX_HALVINGS: usize = 30;
+/// Most halvings of one step before the curve is declared lost: the loop's smallest step is
+/// the first one over `2^MAX_HALVINGS`.
+const MAX_HALVINGS: i32 = 30;
 
-/// The continuation in one parameter: base set, which parameter, and its controls.
+/// The continuation in one parameter as a curve of the engine's loop ([`trace::trace`]).
+/// Unknowns `u = (λ/λ_s, Γ/Γ_s, β/β_s, Re v_j, Im v_j)` (9) of the bordered eigen-system
+/// `(A(Γ; λ) − iβ)v = 0`, `v_k = 1` (`j ≠ k`, `k` the largest component of the start's
+/// eigenvector; `λ_s` a power of two, so that `λ = u_0·λ_s` is exact; `Γ_s`, `β_s` the start's).
+/// The curve is a graph over `λ`: each step's section holds `λ` fixed at the prediction's value
+/// and ends a step on the next sample value exactly ([`trace::Curve::section`]), and the
+/// correction at fixed `λ` is [`hopf::analyse_from`] from the prediction.
 struct Tracer<'a> {
     base: &'a WheelsetParams,
     spec: &'static ParamSpec,
-    control: &'a mut dyn Control<HopfCurvePoint>,
+    /// The sample values, in order.
+    samples: &'a [f64],
+    /// The index of the next sample to reach.
+    next: usize,
+    /// `k`: the eigenvector's normalisation `v_k = 1`.
+    k: usize,
+    /// `(λ_s, Γ_s, β_s)`.
+    scales: (f64, f64, f64),
 }
 
-impl Tracer<'_> {
+/// An accepted point of the Hopf curve with its unknowns.
+#[derive(Debug, Clone)]
+struct Node {
+    point: HopfCurvePoint,
+    u: V,
+}
+
+/// A corrected point: its node and the Jacobian of the eigen-system there.
+#[derive(Debug, Clone)]
+struct Solved {
+    node: Node,
+    rows: DMatrix<f64>,
+}
+
+impl trace::Corrected for Solved {
+    fn u(&self) -> &V {
+        &self.node.u
+    }
+    fn rows(&self) -> &DMatrix<f64> {
+        &self.rows
+    }
+    /// One corrector call ([`hopf::analyse_from`] does not report its Newton iterations).
+    fn iterations(&self) -> usize {
+        1
+    }
+}
+
+impl<'a> Tracer<'a> {
+    /// The tracer of the curve through `samples` from the Hopf point `h` at the first one.
+    fn new(
+        base: &'a WheelsetParams,
+        spec: &'static ParamSpec,
+        samples: &'a [f64],
+        h: &HopfPoint,
+    ) -> Self {
+        let largest = samples.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        Tracer {
+            base,
+            spec,
+            samples,
+            next: 1,
+            k: h.c.icamax(),
+            scales: (2f64.powi(largest.log2().ceil() as i32), h.gamma0, h.beta),
+        }
+    }
+
     fn params(&self, value: f64) -> WheelsetParams {
         with_value(self.base, self.spec, value)
     }
 
-    /// The curve point at `value` from the predictor of `from` (tangent times the step).
-    fn step(&self, from: &HopfCurvePoint, value: f64) -> Result<HopfCurvePoint, CurveEnd> {
+    /// The unknowns of the Hopf point `h` at `lambda_s = λ/λ_s`.
+    fn unknowns(&self, lambda_s: f64, h: &HopfPoint) -> V {
+        let (_, gs, bs) = self.scales;
+        let v = h.c / h.c[self.k];
+        let mut u = V::zeros(9);
+        u[0] = lambda_s;
+        u[1] = h.gamma0 / gs;
+        u[2] = h.beta / bs;
+        for (n, j) in (0..4).filter(|&j| j != self.k).enumerate() {
+            u[3 + 2 * n] = v[j].re;
+            u[4 + 2 * n] = v[j].im;
+        }
+        u
+    }
+
+    /// The Hopf point at `lambda_s = λ/λ_s` from the guess `guess` (its `(Γ, β, v)`).
+    fn solve(&self, lambda_s: f64, guess: &V) -> Result<Solved, CurveEnd> {
+        let (ls, gs, bs) = self.scales;
+        let value = lambda_s * ls;
         let p = self.params(value);
         p.validate()
             .map_err(|error| CurveEnd::Invalid { value, error })?;
-        let (k, v, t) = tangent(from, self.spec, self.base);
-        let dl = value - from.parameter_value;
-        let gamma = from.gamma0 + t.0 * dl;
-        let beta = from.beta + t.1 * dl;
-        let mut vp = v + t.2 * C64::new(dl, 0.0);
-        vp[k] = C64::new(1.0, 0.0);
+        let (gamma, beta) = (guess[1] * gs, guess[2] * bs);
+        let mut vp = CVec4::zeros();
+        vp[self.k] = C64::new(1.0, 0.0);
+        for (n, j) in (0..4).filter(|&j| j != self.k).enumerate() {
+            vp[j] = C64::new(guess[3 + 2 * n], guess[4 + 2 * n]);
+        }
         let lost = |error| CurveEnd::Lost { value, error };
         let h = hopf::analyse_from(&p, &VectorField::new(&p), gamma, beta, &vp).map_err(lost)?;
         let err = ((h.gamma0 - gamma) / gamma)
@@ -168,49 +247,110 @@ impl Tracer<'_> {
                 "the corrector moved {err:e} (relative) from the predictor"
             ))));
         }
-        Ok(point(value, h, false))
+        let u = self.unknowns(lambda_s, &h);
+        let rows = self.rows(value, &h);
+        Ok(Solved {
+            node: Node {
+                point: point(value, h, false),
+                u,
+            },
+            rows,
+        })
+    }
+}
+
+impl trace::Curve for Tracer<'_> {
+    type Solved = Solved;
+    type Point = Node;
+    type Special = BautinPoint;
+    type Failure = CurveEnd;
+    type Error = CurveEnd;
+    type Bound = CurveEnd;
+
+    /// At the fixed `λ` of `plane` (the curve's own section).
+    fn correct(&mut self, guess: V, plane: &Hyperplane) -> Result<Solved, CurveEnd> {
+        self.solve(plane.value / plane.c[0], &guess)
     }
 
-    /// From `from` to exactly `target`, halving the step on failure and doubling it after a
-    /// success; every accepted point is pushed to `out` and shown to the control.
-    fn advance(
-        &mut self,
-        out: &mut Vec<HopfCurvePoint>,
-        target: f64,
-        step: &mut f64,
-    ) -> Result<(), CurveEnd> {
-        let mut halvings = 0;
-        loop {
-            if self.control.cancelled() {
-                return Err(CurveEnd::Cancelled);
-            }
-            let last = out.last().expect("the curve has a first point");
-            let remaining = target - last.parameter_value;
-            let dl = remaining.signum() * step.min(remaining.abs());
-            let at_target = dl == remaining;
-            let value = if at_target {
-                target
-            } else {
-                last.parameter_value + dl
-            };
-            match self.step(last, value) {
-                Ok(mut pt) => {
-                    pt.sample = at_target;
-                    self.control.observe(&pt);
-                    out.push(pt);
-                    *step *= 2.0;
-                    halvings = 0;
-                    if at_target {
-                        return Ok(());
-                    }
-                }
-                Err(CurveEnd::Lost { .. }) if halvings < MAX_HALVINGS => {
-                    *step = dl.abs() / 2.0;
-                    halvings += 1;
-                }
-                Err(e) => return Err(e),
+    fn start_failed(&mut self, cause: CurveEnd) -> CurveEnd {
+        cause
+    }
+
+    /// `λ` held at the prediction's value; a step that would pass the next sample is
+    /// shortened to end on it.
+    fn section(&mut self, from: &V, direction: &V, predicted: V) -> (V, Hyperplane) {
+        let mut predicted = predicted;
+        if let Some(&target) = self.samples.get(self.next) {
+            let t = target / self.scales.0;
+            let sign = (t - from[0]).signum();
+            if (predicted[0] - t) * sign >= 0.0 {
+                predicted = from + direction * ((t - from[0]) / direction[0]);
+                predicted[0] = t;
             }
         }
+        let plane = Hyperplane::fixed(predicted.len(), 0, predicted[0]);
+        (predicted, plane)
+    }
+
+    fn point(&mut self, s: &Solved, _: &V, _: f64) -> Result<Node, CurveEnd> {
+        let mut node = s.node.clone();
+        if self.samples.get(self.next) == Some(&node.point.parameter_value) {
+            node.point.sample = true;
+            self.next += 1;
+        }
+        Ok(node)
+    }
+
+    /// The last sample reached.
+    fn bound(&self, node: &Node) -> Option<CurveEnd> {
+        (node.point.sample && self.next >= self.samples.len()).then_some(CurveEnd::RangeEnd)
+    }
+
+    /// The Bautin point between `a` and `b` if `l1` changes sign there.
+    fn detect(&mut self, a: &Node, b: &Node, _: usize) -> Option<BautinPoint> {
+        self.locate_bautin(a, b)
+    }
+
+    /// None: the step doubles after every success unless the predictor was poor.
+    fn slow_newton(&self) -> Option<(usize, f64)> {
+        None
+    }
+}
+
+impl Tracer<'_> {
+    /// The Jacobian of the eigen-system's 8 real equations in the 9 scaled unknowns at the
+    /// Hopf point `h` at `value`: `[(∂A/∂λ)v·λ_s, A¹v·Γ_s, −iv·β_s, (A − iβ)_{·j}, i(A − iβ)_{·j}]`
+    /// (`∂A/∂λ` by a central difference; exact for the laws here, where `A` is affine in each
+    /// parameter).
+    fn rows(&self, value: f64, h: &HopfPoint) -> DMatrix<f64> {
+        let (ls, gs, bs) = self.scales;
+        let k = self.k;
+        let v = h.c / h.c[k];
+        let dl = 1e-4 * value.abs().max(self.spec.default_value().abs()).max(1e-8);
+        let a_at = |x: f64| VectorField::new(&self.params(x)).linear_matrix(h.gamma0);
+        let da: Mat4 = (a_at(value + dl) - a_at(value - dl)) / (2.0 * dl);
+        let field = VectorField::new(&h.params);
+        let cm = |m: &Mat4| m.map(|x| C64::new(x, 0.0));
+        let am = cm(&field.linear_matrix(h.gamma0))
+            - nalgebra::Matrix4::identity() * C64::new(0.0, h.beta);
+        let i = C64::i();
+        let mut cols: Vec<CVec4> = vec![
+            cm(&da) * v * C64::new(ls, 0.0),
+            cm(&field.a1_matrix()) * v * C64::new(gs, 0.0),
+            -v * i * C64::new(bs, 0.0),
+        ];
+        for j in (0..4).filter(|&j| j != k) {
+            cols.push(am.column(j).into());
+            cols.push(am.column(j) * i);
+        }
+        let mut rows = DMatrix::zeros(8, 9);
+        for (c, col) in cols.iter().enumerate() {
+            for r in 0..4 {
+                rows[(r, c)] = col[r].re;
+                rows[(r + 4, c)] = col[r].im;
+            }
+        }
+        rows
     }
 }
 
@@ -239,53 +379,6 @@ fn point(value: f64, h: HopfPoint, sample: bool) -> HopfCurvePoint {
     }
 }
 
-/// The tangent of the curve at a point: the index `k` of the normalisation `v_k = 1`, the
-/// eigenvector `v` so normalised, and `(dΓ/dλ, dβ/dλ, dv/dλ)` from
-/// `[A¹v, −iv, (A − iβ)_{·j≠k}] (dΓ, dβ, dv) = −(∂A/∂λ) v`.
-fn tangent(
-    pt: &HopfCurvePoint,
-    spec: &'static ParamSpec,
-    base: &WheelsetParams,
-) -> (usize, CVec4, (f64, f64, CVec4)) {
-    let h = &pt.hopf;
-    let k = h.c.icamax();
-    let v = h.c / h.c[k];
-    let lam = pt.parameter_value;
-    let dl = 1e-4 * lam.abs().max(spec.default_value().abs()).max(1e-8);
-    let a_at = |x: f64| VectorField::new(&with_value(base, spec, x)).linear_matrix(h.gamma0);
-    let da: Mat4 = (a_at(lam + dl) - a_at(lam - dl)) / (2.0 * dl);
-    let field = VectorField::new(&h.params);
-    let cm = |m: &Mat4| m.map(|x| C64::new(x, 0.0));
-    let am =
-        cm(&field.linear_matrix(h.gamma0)) - nalgebra::Matrix4::identity() * C64::new(0.0, h.beta);
-    let others: Vec<usize> = (0..4).filter(|&j| j != k).collect();
-    let i = C64::i();
-    let mut cols: Vec<CVec4> = vec![cm(&field.a1_matrix()) * v, -v * i];
-    for &j in &others {
-        cols.push(am.column(j).into());
-        cols.push(am.column(j) * i);
-    }
-    let mut jac = SMatrix::<f64, 8, 8>::zeros();
-    for (c, col) in cols.iter().enumerate() {
-        for r in 0..4 {
-            jac[(r, c)] = col[r].re;
-            jac[(r + 4, c)] = col[r].im;
-        }
-    }
-    let rhs_c = -(cm(&da) * v);
-    let mut rhs = SVector::<f64, 8>::zeros();
-    for r in 0..4 {
-        rhs[r] = rhs_c[r].re;
-        rhs[r + 4] = rhs_c[r].im;
-    }
-    let d = jac.lu().solve(&rhs).unwrap_or_else(SVector::zeros);
-    let mut dv = CVec4::zeros();
-    for (n, &j) in others.iter().enumerate() {
-        dv[j] = C64::new(d[2 + 2 * n], d[3 + 2 * n]);
-    }
-    (k, v, (d[0], d[1], dv))
-}
-
 /// Continues the Hopf curve of `base` in the parameter `spec` through the sample values
 /// `samples` (in order; the first is where it starts, by [`hopf::analyse`]), showing `control`
 /// every accepted point and asking it before every step. Bautin points between accepted points
@@ -300,67 +393,114 @@ pub fn continue_curve(
     let h0 = hopf::analyse(&first)?;
     let start = point(samples[0], h0, true);
     control.observe(&start);
-    let mut tracer = Tracer {
-        base,
-        spec,
-        control,
+    let alone = |start: HopfCurvePoint, end| HopfCurve {
+        points: vec![start],
+        bautin_points: Vec::new(),
+        end,
     };
-    let mut points = vec![start];
-    let mut bautin_points = Vec::new();
-    let mut step = samples
+    let Some(second) = samples.get(1) else {
+        return Ok(alone(start, CurveEnd::RangeEnd));
+    };
+    let mut tracer = Tracer::new(base, spec, samples, &start.hopf);
+    let ls = tracer.scales.0;
+    let u = tracer.unknowns(samples[0] / ls, &start.hopf);
+    let rows = tracer.rows(samples[0], &start.hopf);
+    let towards = V::from_fn(9, |i, _| if i == 0 { second - samples[0] } else { 0.0 });
+    let Some(tangent) = crate::engine::tangent::tangent(&rows, &towards) else {
+        let end = lost(samples[0], "singular tangent system at the start");
+        return Ok(alone(start, end));
+    };
+    let first_step = samples
         .windows(2)
         .map(|w| (w[1] - w[0]).abs())
-        .fold(f64::INFINITY, f64::min);
-    let mut end = CurveEnd::RangeEnd;
-    'samples: for &target in &samples[1..] {
-        let from = points.len();
-        let r = tracer.advance(&mut points, target, &mut step);
-        for i in from.max(1)..points.len() {
-            if let Some(b) = tracer.locate_bautin(&points[i - 1], &points[i]) {
-                bautin_points.push(b);
+        .fold(f64::INFINITY, f64::min)
+        / ls;
+    let settings = trace::Settings {
+        predictor: trace::Predictor::Line,
+        first_step,
+        step_cap: f64::INFINITY,
+        min_step: first_step * 2f64.powi(-MAX_HALVINGS),
+        max_points: usize::MAX,
+    };
+    let value = start.parameter_value;
+    let start = trace::Start::Accepted {
+        points: vec![Node {
+            point: start,
+            u: u.clone(),
+        }],
+        u,
+        tangent,
+    };
+    Ok(
+        match trace::trace(&mut tracer, start, &settings, Observed(control)) {
+            Ok(t) => {
+                let value = t.points.last().map_or(value, |n| n.point.parameter_value);
+                let end = match t.end {
+                    End::Bound(e) => e,
+                    End::Cancelled => CurveEnd::Cancelled,
+                    End::StepTooSmall { cause, .. } => cause,
+                    End::SingularTangent | End::MaxPoints => lost(value, "singular tangent system"),
+                };
+                HopfCurve {
+                    points: t.points.into_iter().map(|n| n.point).collect(),
+                    bautin_points: t.special,
+                    end,
+                }
             }
-        }
-        if let Err(e) = r {
-            end = e;
-            break 'samples;
-        }
+            Err(end) => HopfCurve {
+                points: Vec::new(),
+                bautin_points: Vec::new(),
+                end,
+            },
+        },
+    )
+}
+
+/// The end of a curve lost at `value`, for the reason `why`.
+fn lost(value: f64, why: &str) -> CurveEnd {
+    CurveEnd::Lost {
+        value,
+        error: HopfError::NotConverged(why.into()),
     }
-    Ok(HopfCurve {
-        points,
-        bautin_points,
-        end,
-    })
+}
+
+/// The chart's control of the curve's points, shown the [`HopfCurvePoint`] of each node.
+struct Observed<'c>(&'c mut dyn Control<HopfCurvePoint>);
+
+impl Control<Node> for Observed<'_> {
+    fn cancelled(&self) -> bool {
+        self.0.cancelled()
+    }
+    fn observe(&mut self, node: &Node) {
+        self.0.observe(&node.point)
+    }
 }
 
 impl Tracer<'_> {
-    /// The Bautin point between two neighbouring curve points if `l1` changes sign there.
-    fn locate_bautin(&self, a: &HopfCurvePoint, b: &HopfCurvePoint) -> Option<BautinPoint> {
-        let (fa, fb) = (a.first_lyapunov, b.first_lyapunov);
+    /// The Bautin point between two neighbouring curve points if `l1` changes sign there: the
+    /// zero of `l1` on the sections of fixed `λ` between them ([`trace::locate`]), to 1e-13
+    /// relative in `λ`; a correction that fails drops the point.
+    fn locate_bautin(&mut self, a: &Node, b: &Node) -> Option<BautinPoint> {
+        let (fa, fb) = (a.point.first_lyapunov, b.point.first_lyapunov);
         if fa * fb >= 0.0 || (fa * fb).is_nan() {
             return None;
         }
-        // the parameter to 1e-13 relative; a step that fails drops the point
+        let (la, lb) = (a.point.parameter_value, b.point.parameter_value);
         let tol = Tolerances {
             f: 0.0,
-            x: 1e-13 * a.parameter_value.abs().max(b.parameter_value.abs()),
+            x: 1e-13 * la.abs().max(lb.abs()) / (lb - la).abs(),
             max_iterations: 80,
         };
-        let end = |p: &HopfCurvePoint| Sample {
-            x: p.parameter_value,
-            f: p.first_lyapunov,
-            point: p.clone(),
-        };
-        let root = roots::illinois(end(a), end(b), &tol, |x, _, _| {
-            let from = if (x - a.parameter_value).abs() < (x - b.parameter_value).abs() {
-                a
-            } else {
-                b
-            };
-            let pt = self.step(from, x)?;
-            Ok::<_, CurveEnd>((pt.first_lyapunov, pt))
+        let root = trace::locate(self, (&a.u, fa), (&b.u, fb), &tol, |s, _| {
+            s.node.point.first_lyapunov
         })
         .ok()??;
-        Some(bautin(root.best.point, root.evaluations))
+        let pt = match root.best.point {
+            Some(s) => s.node.point,
+            None if root.best.x < 0.5 => a.point.clone(),
+            None => b.point.clone(),
+        };
+        Some(bautin(pt, root.evaluations))
     }
 }
 
