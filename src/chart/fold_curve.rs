@@ -27,6 +27,12 @@
 //! on a fixed mesh; as in [`crate::branch::flange`] the mesh is built from the previous orbit and,
 //! if the converged orbit's own mesh differs, the point is solved once more on that one.
 //!
+//! The loop is the engine's ([`crate::engine::trace::trace`], the line predictor, one trace per
+//! direction from the start): its unknowns are those above, their references moved to each
+//! accepted fold ([`crate::engine::trace::Curve::rescale`]); the steps are capped at
+//! [`FoldCurveSettings::max_step`] times `|u|`; the slow-corrector rule is off (the fold
+//! system's Newton takes 5 to 7 iterations at any step).
+//!
 //! The fold of `φ` is the fold of the one-parameter branch (the zero of the Γ component of the
 //! branch tangent, [`crate::branch::flange`]): both vanish exactly where `A` is singular, on the
 //! same discrete problem. [`fold_at`] gives that one-parameter fold at a fixed value, the
@@ -38,8 +44,12 @@
 //! or the corrector failing with `max|z|` falling): the fold meets the Hopf curve at a
 //! **Bautin point** (generalised Hopf, `l1 = 0`); its parameter value is extrapolated to zero
 //! amplitude (`max|z|²` is linear in `p` there) and checked by the first Lyapunov coefficient of
-//! the Hopf point at that value ([`FoldCurveEnd::Bautin`]); or at the point cap, on cancel, or
-//! when the corrector keeps failing at the smallest step.
+//! the Hopf point at that value ([`FoldCurveEnd::Bautin`]); where the fold orbit passes the
+//! flange's first contact (`max|z| − d` changes sign between two folds) or the corrector keeps
+//! failing while it just grazes the flange: the fold set by the contact ends there, at the last
+//! fold before ([`FoldCurveEnd::Grazing`]); or at the point cap, on cancel, or when the
+//! corrector keeps failing at the smallest step. Each is built from the loop's
+//! [`crate::engine::trace::End`].
 //!
 //! # Use
 //! ```no_run
@@ -84,7 +94,8 @@ pub struct FoldCurveSettings {
     pub base_steps: usize,
     /// First pseudo-arclength step in `(Γ/Γ_r, p/p_r)` (relative).
     pub initial_step: f64,
-    /// Largest pseudo-arclength step (relative).
+    /// Largest pseudo-arclength step, relative to `|u|` (the loop's
+    /// [`crate::engine::trace::Settings::step_cap`]).
     pub max_step: f64,
     /// Most continuation points per direction.
     pub max_points: usize,
@@ -209,9 +220,11 @@ pub enum FoldCurveEnd {
         /// `max|z|` of the last fold orbit (nondimensional).
         last_amplitude: f64,
     },
-    /// The corrector kept failing where the fold orbit just grazes the flange (`max|z|` within
-    /// 1e-3 of the clearance, penetration → 0): the fold set by the flange contact ends there
-    /// (measured: next to a Bautin point, where its speed has come to V0).
+    /// The fold orbit passes the flange's first contact (`max|z| − d` changes sign between two
+    /// folds: this is the last one before), or the corrector kept failing where it just grazes
+    /// the flange (`max|z|` within 1e-3 of the clearance, penetration → 0): the fold set by the
+    /// flange contact ends there (measured: next to a Bautin point, where its speed has come to
+    /// V0).
     Grazing {
         /// The last point's parameter value.
         parameter_value: f64,
