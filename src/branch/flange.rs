@@ -1312,26 +1312,14 @@ struct Steps<'p, 'a> {
 }
 
 /// A corrected step of the flanged branch.
-struct StepSolved {
-    u: DVector<f64>,
-    rows: DMatrix<f64>,
+type StepSolved = trace::Solve<Step>;
+
+/// What the flanged branch keeps of a corrected step.
+struct Step {
     v: V6,
-    iterations: usize,
     ev: Eval,
     residual: f64,
     mesh: Mesh,
-}
-
-impl trace::Corrected for StepSolved {
-    fn u(&self) -> &DVector<f64> {
-        &self.u
-    }
-    fn rows(&self) -> &DMatrix<f64> {
-        &self.rows
-    }
-    fn iterations(&self) -> usize {
-        self.iterations
-    }
 }
 
 impl trace::Curve for Steps<'_, '_> {
@@ -1359,11 +1347,13 @@ impl trace::Curve for Steps<'_, '_> {
         Ok(StepSolved {
             u: dv(&v),
             rows: DMatrix::from_column_slice(5, 6, ev.j.as_slice()),
-            v,
             iterations,
-            ev,
-            residual,
-            mesh,
+            of: Step {
+                v,
+                ev,
+                residual,
+                mesh,
+            },
         })
     }
 
@@ -1379,12 +1369,12 @@ impl trace::Curve for Steps<'_, '_> {
     ) -> Result<FlangePoint, FlangeBranchError> {
         let t = V6::from_column_slice(t.as_slice());
         let pt = self.problem.make_point(
-            &s.v,
-            s.ev.clone(),
+            &s.of.v,
+            s.of.ev.clone(),
             t,
             s.iterations,
-            s.residual,
-            &s.mesh,
+            s.of.residual,
+            &s.of.mesh,
             &mut self.stats,
         )?;
         self.last_nodes.clone_from(&pt.nodes);

@@ -407,30 +407,17 @@ struct Node {
     stop: Option<FoldCurveEnd>,
 }
 
-/// A corrected fold (a step of the loop, a sample, a landing, the start): its node (the tangent
-/// not yet set) and its unknowns scaled by `refs`.
-struct Step {
+/// A corrected fold (a step of the loop, a sample, a landing, the start): its unknowns scaled
+/// by `of.refs`, `[J; ∇φ]` there (the shooting Jacobian and the fold condition's gradient), the
+/// Newton iterations (of both solves if the mesh was rebuilt), and its node (the tangent not yet
+/// set).
+type Step = trace::Solve<Fixed>;
+
+/// What the fold curve keeps of a corrected fold.
+struct Fixed {
     node: Node,
-    /// The scaled unknowns.
-    u: DVector<f64>,
-    /// `[J; ∇φ]` there: the shooting Jacobian and the fold condition's gradient.
-    rows: DMatrix<f64>,
-    /// Newton iterations (of both solves if the mesh was rebuilt).
-    iterations: usize,
     /// The references `(T, Γ, p)` of the scaling.
     refs: (f64, f64, f64),
-}
-
-impl trace::Corrected for Step {
-    fn u(&self) -> &DVector<f64> {
-        &self.u
-    }
-    fn rows(&self) -> &DMatrix<f64> {
-        &self.rows
-    }
-    fn iterations(&self) -> usize {
-        self.iterations
-    }
 }
 
 /// `(φ, v, w)`: the fold function and the bordered systems' solutions at an iterate.
@@ -687,11 +674,10 @@ impl<'a> Curve<'a> {
             stop: None,
         };
         Ok(Step {
-            node,
             rows: rows(&sol.eval.jacobian, &grad),
             u: sol.u,
             iterations,
-            refs,
+            of: Fixed { node, refs },
         })
     }
 
@@ -700,15 +686,15 @@ impl<'a> Curve<'a> {
     fn tangent(&self, step: &Step, t_prev: &DVector<f64>) -> Result<DVector<f64>, CorrectorError> {
         crate::engine::tangent::tangent(&step.rows, t_prev).ok_or(CorrectorError::Singular {
             iteration: step.iterations,
-            gamma: step.node.gamma,
+            gamma: step.of.node.gamma,
         })
     }
 
     /// `step` with its unit tangent oriented along `t_prev` (scaled as `step`), as a node.
     fn oriented(&self, step: Step, t_prev: &DVector<f64>) -> Result<Node, CorrectorError> {
         let t = self.tangent(&step, t_prev)?;
-        let mut node = step.node;
-        node.tangent = self.absolute(step.refs, &t);
+        let mut node = step.of.node;
+        node.tangent = self.absolute(step.of.refs, &t);
         Ok(node)
     }
 
@@ -856,16 +842,16 @@ impl trace::Curve for Tracer<'_, '_> {
         _: (&DVector<f64>, &Hyperplane),
     ) -> (Step, DVector<f64>, Option<FoldCurveEnd>) {
         let (lo, hi) = self.wanted.range;
-        let value = solved.node.value;
+        let value = solved.of.node.value;
         let bound = match value {
             v if v > hi => hi,
             v if v < lo => lo,
             _ => return (solved, tangent, None),
         };
-        solved.node.tangent = self.curve.absolute(solved.refs, &tangent);
+        solved.of.node.tangent = self.curve.absolute(solved.of.refs, &tangent);
         match self
             .curve
-            .at_value(&self.last, &solved.node, bound, self.stats)
+            .at_value(&self.last, &solved.of.node, bound, self.stats)
         {
             Ok((landed, t)) => {
                 let end = FoldCurveEnd::RangeEnd {
@@ -875,7 +861,7 @@ impl trace::Curve for Tracer<'_, '_> {
             }
             Err(error) => {
                 let end = self.failed(error);
-                solved.node.stop = Some(end.clone());
+                solved.of.node.stop = Some(end.clone());
                 (solved, tangent, Some(end))
             }
         }
@@ -884,8 +870,8 @@ impl trace::Curve for Tracer<'_, '_> {
     /// The accepted fold with its tangent and the samples solved between the last one and it;
     /// a fold beyond the flange's first contact ends the direction at the last one, grazing.
     fn point(&mut self, s: &Step, t: &DVector<f64>, _: f64) -> Result<Node, CorrectorError> {
-        let mut node = s.node.clone();
-        node.tangent = self.curve.absolute(s.refs, t);
+        let mut node = s.of.node.clone();
+        node.tangent = self.curve.absolute(s.of.refs, t);
         if node.stop.is_none() && self.curve.passes_contact(&self.last, &node) {
             node.stop = Some(self.curve.grazing_end(&self.last));
         }
@@ -925,7 +911,7 @@ impl trace::Curve for Tracer<'_, '_> {
     /// The references move to the fold just accepted.
     fn rescale(&mut self, s: &Step) -> Option<DVector<f64>> {
         let to = self.curve.factors(self.last.refs());
-        Some(self.curve.factors(s.refs).component_div(&to))
+        Some(self.curve.factors(s.of.refs).component_div(&to))
     }
 }
 
@@ -979,7 +965,7 @@ impl Tracer<'_, '_> {
         wanted.sort_by(|x, y| ((x - a.value).abs()).total_cmp(&(y - a.value).abs()));
         for v in wanted {
             let (n, _) = self.curve.at_value(a, b, v, self.stats)?;
-            b.samples.push(self.curve.confirmed(&n.node, self.stats));
+            b.samples.push(self.curve.confirmed(&n.of.node, self.stats));
         }
         if self.wanted.samples.contains(&b.value) {
             b.own_sample = Some(self.curve.confirmed(b, self.stats));

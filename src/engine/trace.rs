@@ -63,6 +63,32 @@ pub trait Corrected {
     fn iterations(&self) -> usize;
 }
 
+/// A corrected point as most uses give it to the loop: the three quantities of [`Corrected`]
+/// and the use's own record of the solve.
+#[derive(Debug, Clone)]
+pub struct Solve<T> {
+    /// The converged unknowns.
+    pub u: V,
+    /// The `(n − 1) × n` Jacobian of the curve's equations at `u`.
+    pub rows: DMatrix<f64>,
+    /// Corrector iterations used.
+    pub iterations: usize,
+    /// What the use keeps of the solve.
+    pub of: T,
+}
+
+impl<T> Corrected for Solve<T> {
+    fn u(&self) -> &V {
+        &self.u
+    }
+    fn rows(&self) -> &DMatrix<f64> {
+        &self.rows
+    }
+    fn iterations(&self) -> usize {
+        self.iterations
+    }
+}
+
 /// A curve as the loop follows it.
 pub trait Curve {
     /// A corrected point (the unknowns, the Jacobian, and what the use keeps of the solve).
