@@ -163,7 +163,24 @@ fn plot_chart_writes_the_figure_and_refuses_to_overwrite() {
 
 #[test]
 fn bad_chart_requests_are_refused_naming_the_value_and_the_rule() {
-    let cases: [(&[&str], &[&str]); 11] = [
+    let cases: [(&[&str], &[&str]); 12] = [
+        // issue 24: a range over 600 decades once reported 1 point, "ended: Invalid { value:
+        // inf … }" and complete; with the samples' ratio no longer overflowing it made the
+        // Hopf curve's first step 0 (its coordinates scaled by the largest value): refused
+        (
+            &[
+                "--parameter",
+                "p3",
+                "--from",
+                "1e-300",
+                "--to",
+                "1e300",
+                "--points",
+                "1000",
+                "--log",
+            ],
+            &["from 1e-300 to 1e300", "at least 1e-200 of the largest"],
+        ),
         // issue 24: ranges one or two floating-point steps wide made the Hopf-curve tracer add
         // points without end (937 370 in 20 s, then an aborted allocation); refused up front
         (

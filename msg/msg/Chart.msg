@@ -11,7 +11,7 @@ bool log_spacing                   # whether the chart points were log spaced
 uint32 parameters_revision         # the node's parameter revision the chart was computed from
 uint64 parameters_hash             # hash of that parameter set (as HopfPoint.parameters_hash)
 HopfCurvePoint[] hopf_curve        # the Hopf curve: every accepted continuation point, in order of the parameter
-string hopf_curve_end              # why it ended: range_end | cancelled | invalid at VALUE: why | lost at VALUE: why
+string hopf_curve_end              # why it ended: range_end | cancelled | invalid at VALUE: why | lost at VALUE: why | point_cap at VALUE: N points
 FoldCurvePoint[] fold_curve        # the fold-of-cycles curve: every accepted continuation point, in order along the curve
 BautinPoint[] bautin_points        # generalised Hopf points located on the Hopf curve
 string[] fold_curve_ends           # where and why the fold curve ends (ended: ..., one per direction: bautin, range end, grazing the flange, ...), or why it is missing (not_computed | no_subcritical_sample | no_fold | failed | cancelled: ...)

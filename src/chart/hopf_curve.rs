@@ -24,10 +24,11 @@ use crate::control::Control;
 use crate::engine::roots::Tolerances;
 use crate::engine::trace::{self, End, Hyperplane, V};
 use crate::hopf::{self, CVec4, HopfError, HopfPoint};
-use crate::model::{Mat4, VectorField, WheelsetParams};
+use crate::model::{Mat4, Readable, VectorField, WheelsetParams};
 use nalgebra::DMatrix;
 use num_complex::Complex64 as C64;
 use serde::Serialize;
+use std::fmt;
 
 /// One point of the Hopf curve.
 #[derive(Debug, Clone, Serialize)]
@@ -108,6 +109,39 @@ pub enum CurveEnd {
         #[serde(serialize_with = "crate::chart::serialize_display")]
         error: HopfError,
     },
+    /// The curve took [`MAX_POINTS_PER_SAMPLE`] points per sample value without reaching the
+    /// last one (a bound that does not rely on floating-point progress).
+    PointCap {
+        /// The last accepted point's parameter value (its unit).
+        value: f64,
+        /// The points taken.
+        points: usize,
+    },
+}
+
+impl fmt::Display for CurveEnd {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::RangeEnd => f.write_str("at the range's last value"),
+            Self::Cancelled => f.write_str("cancelled"),
+            Self::Invalid { value, error } => {
+                write!(
+                    f,
+                    "at {}: the parameter set breaks a rule: {error}",
+                    Readable(*value)
+                )
+            }
+            Self::Lost { value, error } => {
+                write!(f, "lost at {}: {error}", Readable(*value))
+            }
+            Self::PointCap { value, points } => write!(
+                f,
+                "at {}: {points} points without reaching the range's last value (at most \
+                 {MAX_POINTS_PER_SAMPLE} per sample value)",
+                Readable(*value)
+            ),
+        }
+    }
 }
 
 /// The continued Hopf curve.
@@ -138,6 +172,11 @@ const MAX_PREDICTOR_ERROR: f64 = 0.05;
 /// Most halvings of one step before the curve is declared lost: the loop's smallest step is
 /// the first one over `2^MAX_HALVINGS`.
 const MAX_HALVINGS: i32 = 30;
+/// Most accepted points of the curve per sample value of the chart: the curve's steps grow
+/// by the engine's factor up to the next sample, so a chart takes a few per sample (a range
+/// over 600 decades once took the tracer into overflowing coordinates, adding points without
+/// end); the cap ends it ([`CurveEnd::PointCap`]).
+pub const MAX_POINTS_PER_SAMPLE: usize = 64;
 
 /// The continuation in one parameter as a curve of the engine's loop ([`trace::trace`]).
 /// Unknowns `u = (λ/λ_s, Γ/Γ_s, β/β_s, Re v_j, Im v_j)` (9) of the bordered eigen-system
@@ -420,7 +459,7 @@ pub fn continue_curve(
         first_step,
         step_cap: f64::INFINITY,
         min_step: first_step * 2f64.powi(-MAX_HALVINGS),
-        max_points: usize::MAX,
+        max_points: MAX_POINTS_PER_SAMPLE.saturating_mul(samples.len()),
     };
     let value = start.parameter_value;
     let start = trace::Start::Accepted {
@@ -439,7 +478,11 @@ pub fn continue_curve(
                     End::Bound(e) => e,
                     End::Cancelled => CurveEnd::Cancelled,
                     End::StepTooSmall { cause, .. } => cause,
-                    End::SingularTangent | End::MaxPoints => lost(value, "singular tangent system"),
+                    End::SingularTangent => lost(value, "singular tangent system"),
+                    End::MaxPoints => CurveEnd::PointCap {
+                        value,
+                        points: t.points.len(),
+                    },
                 };
                 HopfCurve {
                     points: t.points.into_iter().map(|n| n.point).collect(),

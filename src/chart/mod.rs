@@ -66,9 +66,22 @@ impl ChartRequest {
                 if j == n - 1 {
                     self.to
                 } else if self.log {
-                    self.from * (self.to / self.from).powf(t)
+                    let ratio = self.to / self.from;
+                    if ratio.is_finite() && ratio > 0.0 {
+                        self.from * ratio.powf(t)
+                    } else {
+                        // the ratio over- or underflows (a range like 1e-300 to 1e300):
+                        // interpolate the logarithms instead
+                        (self.from.ln() + (self.to.ln() - self.from.ln()) * t).exp()
+                    }
                 } else {
-                    self.from + (self.to - self.from) * t
+                    let width = self.to - self.from;
+                    if width.is_finite() {
+                        self.from + width * t
+                    } else {
+                        // the width overflows (ends near ±f64::MAX): weigh the ends instead
+                        self.from * (1.0 - t) + self.to * t
+                    }
                 }
             })
             .collect()
@@ -310,7 +323,8 @@ pub struct Chart {
     pub fold_curve_ends: Vec<FoldCurveEnd>,
     /// The chart at the sample values (as many as were reached).
     pub points: Vec<ChartPoint>,
-    /// `false` when cancelled: a partial chart.
+    /// `false` for a partial chart: cancelled, or the Hopf curve ended before the range's
+    /// last value ([`Chart::hopf_curve_end`] says where and why).
     pub complete: bool,
     /// The wheelset the chart was computed for (the charted parameter at its own value here;
     /// each row sets it to the row's value); serialised with it.
@@ -344,7 +358,16 @@ pub enum RangeRule {
     /// curve's steps could not resolve them (a range one or two floating-point steps wide
     /// once made the tracer add points until memory ran out).
     TooNarrow,
+    /// The smallest spacing of neighbouring sample values is below [`MIN_SPACING_OF_LARGEST`]
+    /// of the largest `|value|`: the Hopf curve's coordinates (the parameter over a power of
+    /// two near the largest value) could not represent the first steps (a range from 1e-300 to
+    /// 1e300 once made its first step 0 and the tracer halve it forever).
+    TooWide,
 }
+
+/// Smallest ratio of the smallest spacing of neighbouring chart samples to the largest
+/// `|value|` (nondimensional).
+pub const MIN_SPACING_OF_LARGEST: f64 = 1e-200;
 
 /// Smallest relative spacing `|v[i+1] − v[i]| / max(|v[i]|, |v[i+1]|)` of neighbouring chart
 /// samples (nondimensional).
@@ -409,6 +432,10 @@ impl fmt::Display for ChartError {
                         "neighbouring sample values must differ by at least 1e-9 relative \
                          (fewer points or a wider range)"
                     }
+                    RangeRule::TooWide => {
+                        "the smallest spacing of neighbouring sample values must be at least \
+                         1e-200 of the largest |value| (a narrower range)"
+                    }
                 };
                 write!(
                     f,
@@ -463,11 +490,18 @@ pub fn validate_request(
     }
     let resolved =
         |w: &[f64]| (w[1] - w[0]).abs() >= MIN_SAMPLE_SPACING * w[0].abs().max(w[1].abs());
-    if request.points >= 2
-        && request.points <= MAX_CHART_POINTS
-        && !request.samples().windows(2).all(resolved)
-    {
-        return Err(bad(RangeRule::TooNarrow));
+    if request.points >= 2 && request.points <= MAX_CHART_POINTS {
+        let samples = request.samples();
+        if !samples.windows(2).all(resolved) {
+            return Err(bad(RangeRule::TooNarrow));
+        }
+        let largest = samples.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let spacing = samples
+            .windows(2)
+            .fold(f64::INFINITY, |m, w| m.min((w[1] - w[0]).abs()));
+        if spacing.is_finite() && spacing < MIN_SPACING_OF_LARGEST * largest {
+            return Err(bad(RangeRule::TooWide));
+        }
     }
     if request.points > MAX_CHART_POINTS {
         return Err(ChartError::TooManyPoints {
@@ -584,6 +618,7 @@ pub fn compute_chart_with(
             complete: true,
         }
     };
+    let reached_end = curve.end == CurveEnd::RangeEnd;
     progress(&ChartProgress {
         phase: ChartPhase::Done,
         points_done: rows.len(),
@@ -598,7 +633,7 @@ pub fn compute_chart_with(
         fold_curve: fold.points,
         fold_curve_ends: fold.ends,
         points: rows,
-        complete: fold.complete,
+        complete: fold.complete && reached_end,
         params: *params,
     })
 }

@@ -2,7 +2,7 @@
 //! JSON. Text only here; the numbers come from [`crate::chart`].
 
 use super::{load_config, pretty_json, Common};
-use crate::chart::{self, Chart, ChartPoint, ChartRequest, Regime};
+use crate::chart::{self, Chart, ChartPoint, ChartRequest, CurveEnd, Regime};
 use clap::Args;
 
 /// `hopf-wheelset chart --parameter NAME --from A --to B [--points N] [--log] [--params F] [-p ...]`.
@@ -50,7 +50,10 @@ pub fn compute(common: &Common, request: &ChartRequest) -> Result<Chart, String>
 }
 
 /// The `chart` command.
-pub fn run(a: &ChartArgs) -> Result<(), String> {
+///
+/// Returns `Ok(Some(why))` for a chart that ended before its last sample value (printed in
+/// full; the caller exits with [`super::EXIT_INCOMPLETE`]).
+pub fn run(a: &ChartArgs) -> Result<Option<String>, String> {
     // the numbers to the digits their errors support
     let c = compute(&a.common, &a.request())?.shown();
     if a.common.json {
@@ -60,7 +63,14 @@ pub fn run(a: &ChartArgs) -> Result<(), String> {
     } else {
         print!("{}", table(&c));
     }
-    Ok(())
+    Ok((!c.complete).then(|| {
+        format!(
+            "partial chart: {} of {} sample values; the Hopf curve ended {}",
+            c.points.len(),
+            c.request.points,
+            c.hopf_curve_end
+        )
+    }))
 }
 
 fn regime_name(r: Regime) -> &'static str {
@@ -189,7 +199,7 @@ pub fn table(c: &Chart) -> String {
         );
     }
     s += &format!(
-        "Hopf curve: {} points, ended: {:?}\n",
+        "Hopf curve: {} points, ended {}\n",
         c.hopf_curve.len(),
         c.hopf_curve_end
     );
@@ -198,7 +208,16 @@ pub fn table(c: &Chart) -> String {
         s += &format!("fold curve {e}\n");
     }
     if !c.complete {
-        s += "partial chart (cancelled)\n";
+        let why = if c.hopf_curve_end == CurveEnd::Cancelled {
+            "cancelled".to_string()
+        } else {
+            format!("the Hopf curve ended {}", c.hopf_curve_end)
+        };
+        s += &format!(
+            "partial chart: {} of {} sample values ({why})\n",
+            c.points.len(),
+            c.request.points
+        );
     }
     s
 }

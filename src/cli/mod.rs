@@ -261,6 +261,10 @@ pub fn main() -> ExitCode {
 /// the node's too (docs/ros.md lists the node's others).
 pub const EXIT_INPUT: u8 = 2;
 
+/// Exit status of a computation that ended before it was complete (a chart whose Hopf curve
+/// ended before the range's last value): what was computed is printed first.
+pub const EXIT_INCOMPLETE: u8 = 1;
+
 /// Why a command failed, and the exit status that says so.
 struct Failure {
     message: String,
@@ -284,7 +288,14 @@ fn run(cli: Cli) -> Result<(), Failure> {
             critical_speeds::run(&load_config(c.params.as_deref(), &c.set)?, c.json)?
         }
         Command::Hopf(c) => run_hopf(&c)?,
-        Command::Chart(a) => chart::run(&a)?,
+        Command::Chart(a) => {
+            if let Some(message) = chart::run(&a)? {
+                return Err(Failure {
+                    message,
+                    code: EXIT_INCOMPLETE,
+                });
+            }
+        }
         Command::Branch { common, method } => run_branch(&common, method.as_deref())?,
         Command::Cases {
             files,

@@ -214,11 +214,17 @@ pub struct Settings {
     pub first_step: f64,
     /// The step is at most `step_cap·max(|u|, 1)` (relative to the size of `u`).
     pub step_cap: f64,
-    /// The trace ends when a failed correction halves the step below this.
+    /// The trace ends when a failed correction halves the step below this (or after
+    /// [`MAX_REJECTIONS`] failed corrections in a row, whatever the steps' values).
     pub min_step: f64,
     /// Accepted points at most.
     pub max_points: usize,
 }
+
+/// Failed corrections in a row after which a trace ends [`End::StepTooSmall`] whatever
+/// [`Settings::min_step`] is: the bound of the halving loop that does not rely on the step's
+/// floating-point value (a step of 0, or a `min_step` of 0, once made it halve forever).
+pub const MAX_REJECTIONS: usize = 100;
 
 /// Why a trace ended: one type for every curve, the use's bounds as a parameter.
 #[derive(Debug, Clone, PartialEq)]
@@ -287,6 +293,8 @@ struct Walker<C: Curve> {
     prev: Option<(V, V)>,
     start: Option<Hyperplane>,
     step: f64,
+    /// Failed corrections since the last accepted point.
+    rejections: usize,
     points: Vec<C::Point>,
     special: Vec<C::Special>,
     steps_tried: usize,
@@ -322,6 +330,7 @@ pub fn trace<C: Curve>(
         prev: None,
         start,
         step: settings.first_step,
+        rejections: 0,
         points,
         special: Vec::new(),
         steps_tried: 0,
@@ -408,6 +417,7 @@ impl<C: Curve> Walker<C> {
             self.special.push(sp);
         }
         let bound = landed.or_else(|| curve.bound(&pt));
+        self.rejections = 0;
         self.points.push(pt);
         self.advance(curve, &solved, u_pred, t_new, settings.predictor);
         Ok(Step::Accepted(bound))
@@ -416,7 +426,8 @@ impl<C: Curve> Walker<C> {
     /// After a failed correction: halve the step, or end below the smallest one.
     fn reject(&mut self, cause: C::Failure, settings: &Settings) -> Step<C::Bound, C::Failure> {
         self.step *= 0.5;
-        if self.step >= settings.min_step {
+        self.rejections += 1;
+        if self.step >= settings.min_step && self.rejections < MAX_REJECTIONS {
             return Step::Rejected;
         }
         Step::End(End::StepTooSmall {
@@ -523,4 +534,87 @@ where
         };
         Ok((f, Some(solved)))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The unit circle `x² + y² = 1`, whose corrector fails after `good` solves.
+    struct Circle {
+        good: usize,
+        corrections: usize,
+    }
+
+    impl Curve for Circle {
+        type Solved = Solve<()>;
+        type Point = V;
+        type Special = ();
+        type Failure = &'static str;
+        type Error = &'static str;
+        type Bound = ();
+
+        fn correct(&mut self, guess: V, plane: &Hyperplane) -> Result<Solve<()>, &'static str> {
+            self.corrections += 1;
+            if self.corrections > self.good {
+                return Err("fails");
+            }
+            // on the circle where the plane cuts it nearest the guess: project radially
+            let _ = plane;
+            let u = &guess / guess.norm();
+            let rows = DMatrix::from_row_slice(1, 2, &[2.0 * u[0], 2.0 * u[1]]);
+            Ok(Solve {
+                u,
+                rows,
+                iterations: 1,
+                of: (),
+            })
+        }
+        fn start_failed(&mut self, cause: &'static str) -> &'static str {
+            cause
+        }
+        fn point(&mut self, s: &Solve<()>, _: &V, _: f64) -> Result<V, &'static str> {
+            Ok(s.u.clone())
+        }
+        fn bound(&self, _: &V) -> Option<()> {
+            None
+        }
+        fn detect(&mut self, _: &V, _: &V, _: usize) -> Option<()> {
+            None
+        }
+    }
+
+    /// A minimum step of 0 (and a first step of 0) cannot keep the loop halving forever: it
+    /// ends after [`MAX_REJECTIONS`] failed corrections in a row (issue 24: a chart range of
+    /// 600 decades once made the Hopf curve's first step 0).
+    #[test]
+    fn failed_corrections_end_the_trace_whatever_the_minimum_step() {
+        for first_step in [0.0, 0.1] {
+            let mut c = Circle {
+                good: 3,
+                corrections: 0,
+            };
+            let settings = Settings {
+                predictor: Predictor::Line,
+                first_step,
+                step_cap: f64::INFINITY,
+                min_step: 0.0,
+                max_points: 1000,
+            };
+            let start = Start::Accepted {
+                points: vec![V::from_vec(vec![1.0, 0.0])],
+                u: V::from_vec(vec![1.0, 0.0]),
+                tangent: V::from_vec(vec![0.0, 1.0]),
+            };
+            let t = trace(&mut c, start, &settings, ()).unwrap();
+            assert!(
+                matches!(t.end, End::StepTooSmall { cause: "fails", .. }),
+                "{:?}",
+                t.end
+            );
+            // 3 accepted points after the start, then MAX_REJECTIONS failures
+            assert_eq!(t.points.len(), 4);
+            assert_eq!(t.steps_tried, 3 + MAX_REJECTIONS);
+        }
+    }
 }

@@ -243,7 +243,7 @@ fn worker(rx: std::sync::mpsc::Receiver<Work>, tx: mpsc::UnboundedSender<Event>,
                         GoalStatusEnum::Succeeded,
                         format!("done: {} chart points in {secs:.3} s", c.points.len()),
                     )
-                } else {
+                } else if cancelled() {
                     (
                         GoalStatusEnum::Canceled,
                         format!(
@@ -252,6 +252,18 @@ fn worker(rx: std::sync::mpsc::Receiver<Work>, tx: mpsc::UnboundedSender<Event>,
                             req.points,
                             c.hopf_curve.len(),
                             c.fold_curve.len()
+                        ),
+                    )
+                } else {
+                    // the Hopf curve ended before the range's last value: a partial chart
+                    // that is not what the goal asked for
+                    (
+                        GoalStatusEnum::Aborted,
+                        format!(
+                            "ended after {secs:.3} s: partial chart ({} of {} chart points); the Hopf curve ended {}",
+                            c.points.len(),
+                            req.points,
+                            c.hopf_curve_end
                         ),
                     )
                 };

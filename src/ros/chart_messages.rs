@@ -303,13 +303,17 @@ fn hopf_point(h: &chart::HopfCurvePoint) -> HopfCurvePoint {
     }
 }
 
-/// `range_end`, `cancelled`, `invalid at VALUE: why` or `lost at VALUE: why`.
+/// `range_end`, `cancelled`, `invalid at VALUE: why`, `lost at VALUE: why` or
+/// `point_cap at VALUE: N points`.
 pub fn curve_end(e: &CurveEnd) -> String {
     match e {
         CurveEnd::RangeEnd => "range_end".into(),
         CurveEnd::Cancelled => "cancelled".into(),
         CurveEnd::Invalid { value, error } => format!("invalid at {value}: {error}"),
         CurveEnd::Lost { value, error } => format!("lost at {value}: {error}"),
+        CurveEnd::PointCap { value, points } => {
+            format!("point_cap at {value}: {points} points")
+        }
     }
 }
 
