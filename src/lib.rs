@@ -29,6 +29,8 @@
 //! - [`chart`]: stability charts: the Hopf curve in one parameter, Bautin points, critical speeds;
 //! - [`simulate`]: direct simulation (time series);
 //! - [`parallel`]: independent cases on the free cores;
+//! - [`study`]: stability studies: the critical speeds over a grid or a sample of parameters,
+//!   point by point, deterministic per point (issue 23);
 //! - [`test_models`]: models with closed-form periodic orbits (Stuart–Landau, a fold of
 //!   cycles), checked through the same problem and corrector.
 
@@ -57,6 +59,7 @@ pub mod plot;
 #[cfg(feature = "ros")]
 pub mod ros;
 pub mod simulate;
+pub mod study;
 pub mod test_models;
 
 pub use branch::{continuation, weber};

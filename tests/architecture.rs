@@ -3,7 +3,8 @@
 //! - every top-level module uses only what its row's "may use" allows;
 //! - no dependency circle between sibling modules (at every level: `crate::*`, `ros::*`, …);
 //! - the numerical core never names the edges (`cli`, `plot`, `ros`);
-//! - only `src/plot/` uses plotters (and its font, `dejavu`);
+//! - only `src/plot/` uses plotters (and its font, `dejavu`); only `src/cli/` uses parquet and
+//!   indicatif;
 //! - nothing prints outside `src/cli/`, `src/ros/` and `src/main.rs`;
 //! - no function in `src/` outside tests is longer than 80 lines.
 //!
@@ -402,6 +403,21 @@ fn only_plot_uses_plotters() {
         .filter(|f| !f.starts_with("plot/"))
         .collect();
     assert!(users.is_empty(), "plotters outside src/plot/: {users:?}");
+}
+
+#[test]
+fn only_the_cli_writes_parquet_and_draws_progress_bars() {
+    let users: BTreeSet<String> = ["parquet::", "indicatif::"]
+        .iter()
+        .flat_map(|w| files_naming(w))
+        .filter(|f| !f.starts_with("cli/"))
+        .collect();
+    assert!(
+        users.is_empty(),
+        "parquet or indicatif outside src/cli/: {users:?}"
+    );
+    // and the study's numerics are not in the CLI: it uses `crate::study`
+    assert!(files_naming("crate::study::").contains("cli/study.rs"));
 }
 
 #[test]

@@ -39,6 +39,8 @@ mod golden_outputs;
 mod parameters;
 #[cfg(feature = "cli")]
 mod plots;
+#[cfg(feature = "cli")]
+mod study_cli;
 
 // the node against the rclpy peer and colcon (features `cli` and `ros`)
 #[cfg(all(feature = "cli", feature = "ros"))]

@@ -425,6 +425,31 @@ impl Serialize for CriticalSpeeds {
     }
 }
 
+/// Why [`critical_branch`] failed: no Hopf point, or the flanged branch.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CriticalBranchError {
+    /// The Hopf point (the branch's start) was not found, or the parameters are invalid.
+    #[error("{0}")]
+    Hopf(crate::hopf::HopfError),
+    /// The flanged branch failed.
+    #[error("{0}")]
+    Branch(FlangeBranchError),
+}
+
+/// The flanged branch of `cfg` from its Hopf point, with every special point located (what
+/// `hopf-wheelset critical-speeds` reports, the node's `~/critical_speeds` and each point of a
+/// study, [`crate::study`]): [`crate::hopf::analyse`], then [`Problem::branch_with`] at the
+/// settings' steps per period, asking `control` before every step.
+pub fn critical_branch(
+    cfg: &Config,
+    control: impl Control<FlangePoint>,
+) -> Result<FlangeBranch, CriticalBranchError> {
+    let h = crate::hopf::analyse(&cfg.wheelset).map_err(CriticalBranchError::Hopf)?;
+    Problem::new(&cfg.wheelset, &h, cfg.branch.continuation_steps_per_period)
+        .branch_with(&cfg.branch, control)
+        .map_err(CriticalBranchError::Branch)
+}
+
 /// One flanged periodic-orbit problem.
 pub struct Problem<'a> {
     /// Wheelset.

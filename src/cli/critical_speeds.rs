@@ -2,7 +2,7 @@
 //! special points and why it ended, as text or JSON. Text only here; the numbers come from
 //! [`crate::branch::flange`].
 
-use crate::branch::flange::{FlangeBranch, Problem};
+use crate::branch::flange::{critical_branch, FlangeBranch};
 use crate::config::Config;
 use crate::engine::accuracy::{self, Estimate};
 
@@ -10,10 +10,8 @@ use crate::engine::accuracy::{self, Estimate};
 /// the critical speeds, the located special points with their orbits (SI amplitudes and flange
 /// penetration), and why the branch ended.
 pub fn run(cfg: &Config, json: bool) -> Result<(), String> {
-    let p = &cfg.wheelset;
-    let h = crate::hopf::analyse(p).map_err(|e| e.to_string())?;
-    let prob = Problem::new(p, &h, cfg.branch.continuation_steps_per_period);
-    let b = prob.branch(&cfg.branch).map_err(|e| e.to_string())?;
+    let b = critical_branch(cfg, ()).map_err(|e| e.to_string())?;
+    let h = &b.hopf;
     let c = b.critical_speeds();
     if json {
         let v = serde_json::json!({

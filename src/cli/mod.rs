@@ -15,6 +15,8 @@ use std::process::ExitCode;
 
 mod chart;
 mod critical_speeds;
+mod study;
+mod study_table;
 
 /// Node name whose section of a parameter file the CLI reads.
 pub const NODE_NAME: &str = "hopf_wheelset";
@@ -121,6 +123,11 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Stability studies (issue 23): the critical speeds over a grid of 1–3 parameters or a
+    /// sample of parameter distributions, on every core, resumable, sharded for clusters; the
+    /// table as Parquet with a summary.
+    #[command(subcommand)]
+    Study(study::StudyCommand),
     /// Print the parameters (names, units, values, meanings) after --params and -p (--json: the
     /// values only).
     Params {
@@ -313,6 +320,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             None => run_plot(params.as_deref(), &set, &out, &format, force, data)?,
         },
         Command::Params { common, yaml } => run_params(&common, yaml)?,
+        Command::Study(cmd) => study::run(cmd)?,
     }
     Ok(())
 }

@@ -39,10 +39,7 @@ pub fn flanged(cfg: &Config) -> bool {
 /// The flanged branch of `cfg` (what `hopf-wheelset critical-speeds` computes), asking
 /// `control` before every step (a superseded revision ends it with [`End::Cancelled`]).
 pub fn compute(cfg: &Config, control: impl Control<FlangePoint>) -> Result<FlangeBranch, String> {
-    let h = crate::hopf::analyse(&cfg.wheelset).map_err(|e| e.to_string())?;
-    Problem::new(&cfg.wheelset, &h, cfg.branch.continuation_steps_per_period)
-        .branch_with(&cfg.branch, control)
-        .map_err(|e| e.to_string())
+    crate::branch::flange::critical_branch(cfg, control).map_err(|e| e.to_string())
 }
 
 /// The monitor's table of `b`: refined where the branch is coarse ([`Table::refined`], with
