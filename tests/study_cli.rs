@@ -413,3 +413,95 @@ fn bad_input_is_refused_with_the_input_and_the_rule_and_an_existing_folder_kept(
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_failed_point_is_a_row_with_its_reason_and_the_study_goes_on() {
+    // flange_smoothing = 5e-4 m: the whole-set rule smoothing < clearance fails at the
+    // clearance 4e-4 m and holds at 9.1e-3 m
+    let dir = scratch("failed");
+    let (code, out, err) = cli(&[
+        "study",
+        "run",
+        "--params",
+        "params/flange_worn.yaml",
+        "--grid",
+        "flange_clearance=4e-4:9.1e-3:2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("2 points: 1 with a nonlinear critical speed V_nl, 0 unresolved, 1 failed"),
+        "{out}"
+    );
+    let rows = rows(&dir);
+    assert!(
+        text(&rows[0], "failure").starts_with("invalid parameter `flange_clearance` = 0.0004"),
+        "{:?}",
+        rows[0]["failure"]
+    );
+    assert_eq!(rows[0]["nonlinear_speed_m_s"], Field::Null);
+    assert_eq!(rows[1]["failure"], Field::Null);
+    assert_eq!(text(&rows[1], "nonlinear_from"), "fold");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A stand-in for `sbatch` (no Slurm here): runs the script at once (its output to stderr,
+/// as the real one sends it to the job's file), each array task in turn with its
+/// `SLURM_ARRAY_TASK_ID`, logs its arguments and prints a job id as `sbatch --parsable` does.
+const FAKE_SBATCH: &str = r#"#!/bin/bash
+echo "$*" >> "$FAKE_SBATCH_LOG"
+script="${@: -1}"
+last=$(sed -n 's/^#SBATCH --array=0-\([0-9]*\)$/\1/p' "$script")
+if [ -n "$last" ]; then
+  for i in $(seq 0 "$last"); do SLURM_ARRAY_TASK_ID=$i bash "$script" >&2 || exit 1; done
+else
+  bash "$script" >&2 || exit 1
+fi
+echo "4242;cluster"
+"#;
+
+// A behaviour guard of the scripts' plumbing with a stand-in sbatch, not a test against
+// Slurm (that one is still to do): the array's tasks are the shards, the merge waits on the
+// array, and the merged table is the single run's, byte for byte.
+#[test]
+fn the_slurm_scripts_run_the_shards_and_the_dependent_merge() {
+    let whole = scratch("slurm-single");
+    assert_eq!(run_grid(&whole, &["--jobs", "2"]).0, 0);
+    let dir = scratch("slurm");
+    let out = dir.to_str().unwrap();
+    let mut args = vec!["study", "slurm"];
+    args.extend(GRID);
+    args.extend(["--operating-speed", "3.0", "--shards", "3", "--out", out]);
+    let (code, _, err) = cli(&args);
+    assert_eq!(code, 0, "{err}");
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let fake = bin.join("sbatch");
+    std::fs::write(&fake, FAKE_SBATCH).unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let log = dir.join("sbatch.log");
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let s = Command::new(dir.join("slurm/submit.sh"))
+        .env("PATH", path)
+        .env("FAKE_SBATCH_LOG", &log)
+        .output()
+        .unwrap();
+    assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
+    assert_eq!(
+        std::fs::read_to_string(&log).unwrap(),
+        "--parsable array.sbatch\n--parsable --dependency=afterok:4242 merge.sbatch\n"
+    );
+    assert_eq!(table_bytes(&dir.join("result")), table_bytes(&whole));
+    // a second call refuses to overwrite the scripts
+    let (code, _, err) = cli(&args);
+    assert_eq!(code, 2);
+    assert!(err.contains("exists; nothing was changed"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&whole);
+}

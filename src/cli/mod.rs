@@ -16,6 +16,7 @@ use std::process::ExitCode;
 mod chart;
 mod critical_speeds;
 mod study;
+mod study_slurm;
 mod study_table;
 
 /// Node name whose section of a parameter file the CLI reads.
@@ -127,7 +128,7 @@ enum Command {
     /// sample of parameter distributions, on every core, resumable, sharded for clusters; the
     /// table as Parquet with a summary.
     #[command(subcommand)]
-    Study(study::StudyCommand),
+    Study(StudyCommand),
     /// Print the parameters (names, units, values, meanings) after --params and -p (--json: the
     /// values only).
     Params {
@@ -137,6 +138,49 @@ enum Command {
         #[arg(long, conflicts_with_all = ["json", "csv"])]
         yaml: bool,
     },
+}
+
+/// The `study` subcommands.
+#[derive(Subcommand, Debug)]
+enum StudyCommand {
+    /// Run a study (or one shard of it) into a folder; a folder of the same study resumes.
+    Run(study::RunArgs),
+    /// Merge the folders of every shard of one study into one folder: the same table, byte
+    /// for byte, as a single run.
+    Merge {
+        /// The shards' folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The merged study's folder (new, or empty).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+    /// Write a Slurm array job of N shards and a merge job depending on it (DIR/slurm/:
+    /// array.sbatch, merge.sbatch, submit.sh; shards in DIR/shards/I, the result in
+    /// DIR/result); --jobs sets each task's cores.
+    Slurm {
+        #[command(flatten)]
+        run: study::RunArgs,
+        /// Array tasks (shards).
+        #[arg(long, value_name = "N")]
+        shards: usize,
+    },
+}
+
+/// Runs a `study` subcommand.
+fn run_study_command(cmd: StudyCommand) -> Result<(), String> {
+    match cmd {
+        StudyCommand::Run(a) => study::run_study(&a),
+        StudyCommand::Merge { dirs, out } => study::merge(&dirs, &out),
+        StudyCommand::Slurm { run, shards } => {
+            let dir = study_slurm::write_scripts(&run, shards)?;
+            println!(
+                "wrote {0}/array.sbatch, {0}/merge.sbatch and {0}/submit.sh (run it to submit both)",
+                dir.display()
+            );
+            Ok(())
+        }
+    }
 }
 
 #[derive(Args, Debug, Clone)]
@@ -320,7 +364,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             None => run_plot(params.as_deref(), &set, &out, &format, force, data)?,
         },
         Command::Params { common, yaml } => run_params(&common, yaml)?,
-        Command::Study(cmd) => study::run(cmd)?,
+        Command::Study(cmd) => run_study_command(cmd)?,
     }
     Ok(())
 }

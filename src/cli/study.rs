@@ -18,7 +18,7 @@ use crate::study::file::{self, StudyFile};
 use crate::study::sample::{Axis, Spacing};
 use crate::study::summary::{self, Summary};
 use crate::study::{Design, Points, Spec};
-use clap::{Args, Subcommand};
+use clap::Args;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fs::{self, File, OpenOptions};
@@ -26,51 +26,34 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-/// The `study` subcommands.
-#[derive(Subcommand, Debug)]
-pub enum StudyCommand {
-    /// Run a study (or one shard of it) into a folder; a folder of the same study resumes.
-    Run(RunArgs),
-    /// Merge the folders of every shard of one study into one folder: the same table, byte
-    /// for byte, as a single run.
-    Merge {
-        /// The shards' folders.
-        #[arg(required = true)]
-        dirs: Vec<PathBuf>,
-        /// The merged study's folder (new, or empty).
-        #[arg(long, value_name = "DIR")]
-        out: PathBuf,
-    },
-}
-
 /// `study run`'s arguments.
 #[derive(Args, Debug)]
 pub struct RunArgs {
     /// Study file (YAML: `study:` with `grid:` or `sample:`, `operating_speeds:`).
-    file: Option<PathBuf>,
+    pub(super) file: Option<PathBuf>,
     /// ROS 2 parameter file: the parameter set every point starts from.
     #[arg(long, value_name = "FILE")]
-    params: Option<PathBuf>,
+    pub(super) params: Option<PathBuf>,
     /// Override one parameter of the set, `name=value` (repeatable; after --params).
     #[arg(short = 'p', value_name = "NAME=VALUE")]
-    set: Vec<String>,
+    pub(super) set: Vec<String>,
     /// A grid axis, `NAME=FROM:TO:N` or `NAME=FROM:TO:N:log` (repeatable, 1 to 3; after the
     /// study file's axes).
     #[arg(long, value_name = "NAME=FROM:TO:N[:log]", allow_hyphen_values = true)]
-    grid: Vec<String>,
+    pub(super) grid: Vec<String>,
     /// An operating speed (m/s) at which each point's regime is read (repeatable; replaces the
     /// study file's list).
     #[arg(long = "operating-speed", value_name = "V")]
-    speeds: Vec<f64>,
+    pub(super) speeds: Vec<f64>,
     /// The study's folder (created; an existing one of the same study resumes).
     #[arg(long, value_name = "DIR")]
-    out: PathBuf,
+    pub(super) out: PathBuf,
     /// Compute only shard I of N: the points with index mod N = I (0 <= I < N).
     #[arg(long, value_name = "I/N")]
-    shard: Option<String>,
+    pub(super) shard: Option<String>,
     /// Worker threads (default: every available core).
     #[arg(long, value_name = "N")]
-    jobs: Option<usize>,
+    pub(super) jobs: Option<usize>,
 }
 
 /// The journal's, manifest's, table's and summary's file names in a study folder.
@@ -93,14 +76,6 @@ struct Manifest {
     /// The varied parameters.
     parameters: Vec<String>,
     spec: Spec,
-}
-
-/// Runs a `study` subcommand.
-pub fn run(cmd: StudyCommand) -> Result<(), String> {
-    match cmd {
-        StudyCommand::Run(a) => run_study(&a),
-        StudyCommand::Merge { dirs, out } => merge(&dirs, &out),
-    }
 }
 
 /// The axis of `--grid NAME=FROM:TO:N[:log]`.
@@ -165,7 +140,7 @@ fn parse_shard(s: &str) -> Result<[usize; 2], String> {
 
 /// The spec of `a`: the parameter set, the study file's design with `--grid` axes after its
 /// own, and the operating speeds.
-fn spec_of(a: &RunArgs) -> Result<Spec, String> {
+pub(super) fn spec_of(a: &RunArgs) -> Result<Spec, String> {
     let base = super::load_config(a.params.as_deref(), &a.set)?;
     let mut f = match &a.file {
         None => StudyFile::default(),
@@ -400,7 +375,7 @@ fn progress_bar(len: u64, done: u64) -> indicatif::ProgressBar {
 }
 
 /// `study run`.
-fn run_study(a: &RunArgs) -> Result<(), String> {
+pub(super) fn run_study(a: &RunArgs) -> Result<(), String> {
     let shard = a.shard.as_deref().map(parse_shard).transpose()?;
     if a.jobs == Some(0) {
         return Err("--jobs 0: must be at least 1".into());
@@ -538,7 +513,7 @@ fn summary_text(spec: &Spec, s: &Summary) -> String {
 }
 
 /// `study merge`.
-fn merge(dirs: &[PathBuf], out: &Path) -> Result<(), String> {
+pub(super) fn merge(dirs: &[PathBuf], out: &Path) -> Result<(), String> {
     let mut first: Option<Manifest> = None;
     let mut seen = BTreeMap::new();
     let mut rows: BTreeMap<usize, Row> = BTreeMap::new();
