@@ -336,3 +336,84 @@ fn parameter_requests_are_refused_by_their_rule_and_logged_in_bounded_lines() {
         node.log()
     );
 }
+
+/// Issue 25: `ros2 param load --use-wildcard /hopf_wheelset FILE` of every shipped parameter
+/// file (`params/*.yaml`, in name order, one after another on one node) sets every parameter.
+/// The peer loads each file as Jazzy's `ros2 param load` does (rclpy's
+/// `AsyncParameterClient.load_parameter_file`: `parameter_dict_from_yaml_file` and one
+/// `SetParameters` call of every value, each checked on its own); rclpy sends a double whose
+/// `str()` has an exponent without a `.` (`weber_tolerance` 1e-11) as a string, which the node
+/// takes as that double. Checked: one successful result per parameter of the file, and every
+/// parameter read back (`GetParameters`) with its ROS type and exactly the file's value, as
+/// PyYAML reads it and as the node's own parameter-file reader reads it.
+#[test]
+fn ros2_param_load_of_every_shipped_file_sets_every_parameter() {
+    if !ready("ros_parameters_load") {
+        return;
+    }
+    let mut files: Vec<String> = std::fs::read_dir(root().join("params"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "yaml"))
+        .map(|p| p.to_str().unwrap().to_string())
+        .collect();
+    files.sort();
+    assert!(files.len() >= 9, "{files:?}");
+    let node = NodeProc::start(96, &[]);
+    node.wait_log("parameter revision 0");
+    let mut args = vec!["load", "/hopf_wheelset"];
+    args.extend(files.iter().map(String::as_str));
+    let got = peer(&node, &args);
+    let loads = got["loads"].as_array().unwrap();
+    assert_eq!(loads.len(), files.len());
+    let mut strings_sent = 0;
+    for (load, file) in loads.iter().zip(&files) {
+        let sent = load["sent"].as_array().unwrap();
+        let results = load["results"].as_array().unwrap();
+        let in_file = load["in_file"].as_object().unwrap();
+        assert_eq!(sent.len(), in_file.len(), "{file}");
+        assert_eq!(results.len(), sent.len(), "{file}");
+        for (s, r) in sent.iter().zip(results) {
+            assert_eq!(
+                r["successful"],
+                Value::Bool(true),
+                "{file}: `{}` sent as type {} ({}) not set: {}",
+                s["name"],
+                s["type"],
+                s["string"],
+                r["reason"]
+            );
+            strings_sent += usize::from(s["type"] == 4);
+        }
+        // what the node reads from the same file with --params-file
+        let ours: std::collections::BTreeMap<String, hopf_wheelset::params_file::ParamValue> =
+            hopf_wheelset::params_file::load_file(std::path::Path::new(file), "/", "hopf_wheelset")
+                .unwrap()
+                .into_iter()
+                .collect();
+        assert_eq!(ours.len(), in_file.len(), "{file}");
+        for (name, want) in in_file {
+            let back = &load["read_back"][name];
+            use hopf_wheelset::params_file::ParamValue as P;
+            match &ours[name] {
+                P::Double(d) => {
+                    assert_eq!(back["type"], 3, "{file}: `{name}` read back as {back}");
+                    assert_eq!(f(&back["double"]), *d, "{file}: `{name}`");
+                    assert_eq!(f(&back["double"]), f(want), "{file}: `{name}`");
+                }
+                P::Integer(i) => {
+                    assert_eq!(back["type"], 2, "{file}: `{name}` read back as {back}");
+                    assert_eq!(back["integer"].as_i64(), Some(*i), "{file}: `{name}`");
+                    assert_eq!(want.as_i64(), Some(*i), "{file}: `{name}`");
+                }
+                P::Bool(b) => {
+                    assert_eq!(back["type"], 1, "{file}: `{name}` read back as {back}");
+                    assert_eq!(back["bool"].as_bool(), Some(*b), "{file}: `{name}`");
+                }
+                other => panic!("{file}: `{name}` = {other:?} in a shipped file"),
+            }
+        }
+    }
+    // the path of the fix was taken: rclpy sent doubles such as 1e-11 as strings
+    assert!(strings_sent > 0, "no value was sent as a string: {got}");
+}

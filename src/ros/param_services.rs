@@ -13,9 +13,11 @@
 //! of calls go unanswered with these services and with ros2-client's alike (a client-side
 //! limit, docs/ros.md), with depth 100 none. Values still live in ros2-client's parameter store
 //! (the node's local `get_parameter` / `set_parameter`), which runs the [`Bridge`] validator and
-//! set action and publishes `/parameter_events`.
+//! set action and publishes `/parameter_events`. A string sent for a double in exponent form
+//! (`1e-11`, what `ros2 param load` sends for such a double) is taken as that double before it
+//! reaches the store ([`exponent_string_as_double`]).
 
-use super::params::Bridge;
+use super::params::{exponent_string_as_double, Bridge};
 use super::replies::{self, Bounded};
 use crate::config::{self, ParamKind};
 use crate::params_file::USE_SIM_TIME;
@@ -201,6 +203,16 @@ fn set_each(node: &Node, warn: &Warn, req: SetParametersRequest) -> SetParameter
                     };
                 }
                 let Parameter { name, value } = Parameter::from(p);
+                let value = match exponent_string_as_double(&name, value) {
+                    Ok(v) => v,
+                    Err(reason) => {
+                        warn(&format!("parameter change refused: {reason}"));
+                        return raw::SetParametersResult {
+                            successful: false,
+                            reason,
+                        };
+                    }
+                };
                 if let Some(reason) = super::sim_time::refuse_change(node, &name, &value) {
                     return raw::SetParametersResult {
                         successful: false,
@@ -268,6 +280,18 @@ fn set_atomically(
     let mut changes: Vec<(String, ParameterValue)> = Vec::new();
     for p in req.parameter {
         let Parameter { name, value } = Parameter::from(p);
+        let value = match exponent_string_as_double(&name, value) {
+            Ok(v) => v,
+            Err(why) => {
+                warn(&format!("atomic parameter change refused: {why}"));
+                return SetParametersAtomicallyResponse {
+                    result: raw::SetParametersResult {
+                        successful: false,
+                        reason: why,
+                    },
+                };
+            }
+        };
         changes.retain(|(n, _)| *n != name);
         changes.push((name, value));
     }

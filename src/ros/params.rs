@@ -57,6 +57,55 @@ fn to_param_value(v: &ParameterValue) -> ParamValue {
     }
 }
 
+/// A value on its way to the parameter store, with one exception to ROS's type rule: a
+/// **string** for a parameter declared double is taken as that double when it is a finite
+/// decimal number with an exponent (`1e-11`, `-2.5E+20`: digits, optionally `.` and digits,
+/// `e` or `E`, an optional sign, digits), the form Python's `str()` gives a small or large
+/// float. `ros2 param load` and `ros2 param set` (rclpy's `parameter_dict_from_yaml_file` and
+/// `get_parameter_value`) re-read `str(value)` with PyYAML, a YAML 1.1 reader that takes
+/// `1e-11` (no `.`) for a string, so every double below 1e-4 or from 1e16 in magnitude
+/// reaches a node as a string (ros2/ros2cli#834, ros2/rclpy#1672); the shipped parameter files'
+/// `weber_tolerance` (1e-11) and `accuracy_tolerance` (1e-8) among them. Any other string for
+/// a double is refused, naming the parameter, the string and this rule; every other value
+/// passes unchanged (the store and [`Bridge`] check it as before).
+pub fn exponent_string_as_double(
+    name: &str,
+    value: ParameterValue,
+) -> Result<ParameterValue, String> {
+    let ParameterValue::String(text) = &value else {
+        return Ok(value);
+    };
+    if !crate::config::spec(name).is_some_and(|s| s.kind == ParamKind::Double) {
+        return Ok(value);
+    }
+    match parse_exponent_form(text) {
+        Some(d) => Ok(ParameterValue::Double(d)),
+        None => Err(format!(
+            "parameter `{}` is a double, got the string \"{}\": a string is taken for a double \
+             only as a finite decimal number with an exponent (e.g. 1e-11, what `ros2 param load` \
+             sends for such a double); write a double (e.g. 0.5)",
+            super::log::clip(name),
+            super::log::clip(text)
+        )),
+    }
+}
+
+/// `text` as a double if it is `[+-]DIGITS[.DIGITS](e|E)[+-]DIGITS` and finite.
+fn parse_exponent_form(text: &str) -> Option<f64> {
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    let unsigned = |s: &str| s.strip_prefix(['+', '-']).unwrap_or(s).to_string();
+    let (mantissa, exponent) = text.split_once(['e', 'E'])?;
+    let mantissa = unsigned(mantissa);
+    let mantissa_ok = match mantissa.split_once('.') {
+        Some((int, frac)) => digits(int) && digits(frac),
+        None => digits(&mantissa),
+    };
+    if !mantissa_ok || !digits(&unsigned(exponent)) {
+        return None;
+    }
+    text.parse::<f64>().ok().filter(|d| d.is_finite())
+}
+
 /// The whole parameter set after setting `name` to `value` on `current`, or why it is refused.
 pub fn candidate(current: &Config, name: &str, value: &ParameterValue) -> Result<Config, String> {
     // every ROS node has it, and ros2-client's store keeps it (a set goes there directly); it
@@ -363,6 +412,51 @@ mod tests {
             .apply_all(&[("rho".to_string(), ParameterValue::Double(0.004))])
             .unwrap_err();
         assert!(e.contains("`rho` = 0.004") && e.contains("eq. 55"), "{e}");
+    }
+
+    #[test]
+    fn a_string_in_exponent_form_is_taken_for_a_double_and_nothing_else() {
+        // what rclpy sends for str(1e-11), str(1e-08), str(-2.5e+20)
+        for (text, want) in [
+            ("1e-11", 1e-11),
+            ("1e-08", 1e-8),
+            ("-2.5e+20", -2.5e20),
+            ("+3E5", 3e5),
+        ] {
+            let got =
+                exponent_string_as_double("weber_tolerance", ParameterValue::String(text.into()))
+                    .unwrap();
+            assert_eq!(got, ParameterValue::Double(want), "{text}");
+        }
+        // other strings for a double are refused, naming the parameter, the string and the rule
+        for text in [
+            "0.5", "abc", "1e", "e5", "1.e5", ".5e3", "1e5.0", "1e999", "inf", "nan", "", "1_0e5",
+            " 1e5",
+        ] {
+            let e =
+                exponent_string_as_double("h3", ParameterValue::String(text.into())).unwrap_err();
+            assert!(
+                e.starts_with(&format!(
+                    "parameter `h3` is a double, got the string \"{text}\""
+                )) && e.contains("with an exponent"),
+                "{text}: {e}"
+            );
+        }
+        // a count stays an integer, other parameters and other types pass unchanged
+        let s = ParameterValue::String("1e3".into());
+        assert_eq!(
+            exponent_string_as_double("epsilon_points", s.clone()),
+            Ok(s.clone())
+        );
+        assert_eq!(
+            exponent_string_as_double("use_sim_time", s.clone()),
+            Ok(s.clone())
+        );
+        assert_eq!(exponent_string_as_double("nope", s.clone()), Ok(s));
+        assert_eq!(
+            exponent_string_as_double("h3", ParameterValue::Integer(3)),
+            Ok(ParameterValue::Integer(3))
+        );
     }
 
     #[test]

@@ -59,6 +59,11 @@ event (discovery, a sample, a response), never a fixed sleep.
                           {"event": "ready", "gid": [...]} (this publisher's DDS GUID as rclpy
                           lists it) once a first state came back, then S seconds later
                           {"event": "done", "per_second": [...]} (states received in each second)
+  load NODE FILE ...      as `ros2 param load --use-wildcard NODE FILE` for each FILE in turn
+                          (Jazzy's ros2param: rclpy's AsyncParameterClient.load_parameter_file,
+                          i.e. parameter_dict_from_yaml_file + one SetParameters call): what was
+                          sent (each value's type and text), each result, every parameter read
+                          back with GetParameters, and the file's values as PyYAML reads them
 A VALUE `@type=N` is a ParameterValue of type code N and nothing else set (a type rcl does not
 have, for N > 9); a NAME `@long=N` (set, atomic) is N letters `n` (longer than a command line
 argument may be).
@@ -739,6 +744,41 @@ def cmd_speed_stream(node, a):
     emit(event='done', per_second=bins)
 
 
+def cmd_load(node, a):
+    from rclpy.parameter import parameter_dict_from_yaml_file
+    from rclpy.parameter_client import AsyncParameterClient
+    import yaml
+    client = AsyncParameterClient(node, a.node)
+    if not client.wait_for_services(timeout_sec=a.timeout):
+        raise TimeoutError(f'the parameter services of {a.node} not available after {a.timeout} s')
+
+    def done(fut, what):
+        rclpy.spin_until_future_complete(node, fut, timeout_sec=a.timeout)
+        if not fut.done():
+            raise TimeoutError(f'no response to {what} after {a.timeout} s')
+        return fut.result()
+    out = []
+    for path in a.files:
+        # what `ros2 param load` sends (its own second read of the file, for the names)
+        sent = list(parameter_dict_from_yaml_file(path, True).values())
+        resp = done(client.load_parameter_file(path, True), f'load_parameter_file({path})')
+        names = [p.name for p in sent]
+        got = done(client.get_parameters(names), 'get_parameters')
+        with open(path) as f:
+            in_file = yaml.safe_load(f)['/**']['ros__parameters']
+        out.append({
+            'file': path,
+            'sent': [{'name': p.name, 'type': p.value.type, 'string': p.value.string_value}
+                     for p in sent],
+            'results': [{'successful': r.successful, 'reason': r.reason} for r in resp.results],
+            'read_back': {n: {'type': v.type, 'double': to_py(v.double_value),
+                              'integer': v.integer_value, 'bool': v.bool_value}
+                          for n, v in zip(names, got.values)},
+            'in_file': {n: to_py(v) for n, v in in_file.items()},
+        })
+    return {'loads': out}
+
+
 def cmd_namesake(node, a):
     """Just be a node (named by --name) on the graph: print {"event": "up"}, spin until killed."""
     emit(event='up')
@@ -784,6 +824,7 @@ def main():
     s = sub.add_parser('late'); s.add_argument('node')
     s.add_argument('--durability', choices=['transient_local', 'volatile'], required=True)
     s.add_argument('--linger', type=float, default=1.0)
+    s = sub.add_parser('load'); s.add_argument('node'); s.add_argument('files', nargs='+')
     s = sub.add_parser('namesake')
     s = sub.add_parser('speed_stream'); s.add_argument('node')
     s.add_argument('--rate', type=float, default=20.0)
