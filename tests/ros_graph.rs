@@ -287,6 +287,69 @@ fn a_bad_remap_rule_stops_the_node_naming_the_rule_and_the_reason() {
     }
 }
 
+/// Issue 25: a remap rule that renamed none of the node's names is warned about (stderr and
+/// `/rosout`, level WARN), once per rule, naming the rule and why: an unquoted
+/// `-r ~/forward_speed:=…` as bash passes it (`~` expanded to `$HOME`), with the quoted rule to
+/// write instead; a relative FROM for a private name; a rule for another node. A rule that
+/// renamed a name is not named.
+#[test]
+fn a_remap_rule_that_matched_no_name_is_warned_about_naming_it() {
+    if !ready("a_remap_rule_that_matched_no_name") {
+        return;
+    }
+    let mut cmd = Command::new(BIN);
+    cmd.env("HOME", "/home/tester").args([
+        "node",
+        "--ros-args",
+        "-r",
+        "/home/tester/forward_speed:=/vehicle/speed",
+        "-r",
+        "~/hunting_state:=/vehicle/hunting",
+        "-r",
+        "forward_speed:=/u",
+        "-r",
+        "other:~/branch:=/w",
+    ]);
+    let node = NodeProc::spawn(cmd, 126);
+    let started = node.wait_log("monitoring: forward speed from");
+    let want = [
+        "remap rule `-r /home/tester/forward_speed:=/vehicle/speed` matched no name of this node: no topic, service or action of this node is `/home/tester/forward_speed` (the shell expanded an unquoted `~` to the home directory: quote the rule, -r '~/forward_speed:=/vehicle/speed')",
+        "remap rule `-r forward_speed:=/u` matched no name of this node: no topic, service or action of this node is `/forward_speed`",
+        "remap rule `-r other:~/branch:=/w` matched no name of this node: it is for node `other`, and this node is `hopf_wheelset`",
+    ];
+    let log = node.log();
+    let warned: Vec<&str> = log
+        .lines()
+        .filter(|l| l.contains("matched no name"))
+        .collect();
+    assert_eq!(warned.len(), want.len(), "{log}");
+    for (line, w) in warned.iter().zip(want) {
+        assert!(
+            line.contains("WARN") && line.ends_with(w),
+            "`{line}` is not `{w}`"
+        );
+    }
+    // the rule that renamed a name is not named, and it renamed it
+    assert!(!log.contains("`-r ~/hunting_state"), "{log}");
+    assert!(started.contains("publishing /vehicle/hunting"), "{started}");
+    // the same warnings on /rosout, as WARN (30)
+    let got =
+        graph_peer(126, &["rosout", "hopf_wheelset", "--linger", "0.5"]).unwrap_or_else(|e| {
+            panic!(
+                "{e}
+node log:
+{}",
+                node.log()
+            )
+        });
+    let records = got["records"].as_array().unwrap();
+    for w in want {
+        let r: Vec<&Value> = records.iter().filter(|r| r["msg"] == w).collect();
+        assert_eq!(r.len(), 1, "`{w}` on /rosout: {records:?}");
+        assert_eq!(r[0]["level"], 30, "{:?}", r[0]);
+    }
+}
+
 /// The RIHS01 hash the node computes for `ty` (`pkg/msg/Type`, `pkg/srv/Service`).
 fn rihs01(ty: &str) -> String {
     hopf_wheelset::ros::type_hash::rihs01(ty).unwrap()

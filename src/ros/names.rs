@@ -2,7 +2,7 @@
 //! names, and the remap rules of `--ros-args -r FROM:=TO` (`--remap`).
 //!
 //! rcl semantics (`rcl_node_resolve_name`, `rcl/remap.c`, checked against rclpy Jazzy by
-//! `tests/ros_remap.rs`):
+//! `tests/ros_graph.rs`):
 //! - a name is **expanded** to a fully qualified one first: `/a/b` stays, `a/b` becomes
 //!   `NS/a/b`, `~` is `NS/NODE` and `~/a` is `NS/NODE/a` (NS the node's namespace, NODE its name,
 //!   both after `__ns`/`__node`); `{node}`, `{ns}` and `{namespace}` are substituted;
@@ -17,9 +17,13 @@
 //! - the result must be a valid fully qualified name.
 //!
 //! Every name of the node (its topics, services, actions, the parameter services) is made by
-//! [`Resolver`]; see /work/notes/REMAP-API.md for how the node's modules use it.
+//! [`Resolver`]. Once they are all made, [`Resolver::unused_rules`] names every rule that renamed
+//! none of them (the node warns about each: rcl says nothing, so a mistyped or shell-expanded
+//! rule went unnoticed).
 
+use std::collections::BTreeSet;
 use std::fmt;
+use std::sync::{Arc, Mutex};
 
 /// The longest fully qualified topic or service name rmw accepts (`RMW_TOPIC_MAX_NAME_LENGTH`,
 /// 255 minus the 8 bytes of a DDS prefix such as `rq/` … `Request`).
@@ -273,12 +277,110 @@ fn validate_full(name: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// Makes every name of one node: expansion, remapping, validation.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// Makes every name of one node: expansion, remapping, validation. It remembers every name it
+/// resolved (clones share the record), so that [`Resolver::unused_rules`] can tell which rules
+/// renamed nothing.
+#[derive(Debug, Clone)]
 pub struct Resolver {
     node_name: String,
     namespace: String,
     rules: Vec<RemapRule>,
+    /// Every name resolved so far, expanded (before remapping), and whether as a service.
+    seen: Arc<Mutex<BTreeSet<(String, bool)>>>,
+}
+
+/// The names the node has but does not make through a [`Resolver`] (ros2-client creates them),
+/// so no rule renames them (rcl would remap the first three).
+pub const FIXED_NAMES: [&str; 4] = [
+    "/rosout",
+    "/parameter_events",
+    "/clock",
+    "/ros_discovery_info",
+];
+
+/// Why a name rule of the command line renamed none of the node's names.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Unused {
+    /// The rule's `NODE:` prefix names another node.
+    OtherNode {
+        /// The node the rule is for.
+        node: String,
+        /// This node's name.
+        this: String,
+    },
+    /// No name of the node (of the rule's kind) expands to the rule's FROM.
+    NoMatch {
+        /// FROM expanded with the node's name and namespace.
+        from: String,
+        /// What the rule applies to.
+        kind: RuleKind,
+        /// The rule with `~/` in place of a leading home directory, when FROM starts with it:
+        /// the shell expanded an unquoted `~`.
+        unexpanded: Option<String>,
+    },
+    /// FROM is one of the names ros2-client makes itself, which cannot be remapped
+    /// ([`FIXED_NAMES`]).
+    Fixed {
+        /// The name.
+        name: String,
+    },
+    /// A name matched FROM, but an earlier rule renamed it (the first match wins).
+    Shadowed {
+        /// The name FROM matched.
+        name: String,
+        /// The earlier rule, as written.
+        by: String,
+    },
+}
+
+/// A name rule that renamed nothing, and why.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UnusedRule {
+    /// The rule as written on the command line (after the shell).
+    pub rule: String,
+    /// Why it renamed nothing.
+    pub why: Unused,
+}
+
+impl fmt::Display for UnusedRule {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "remap rule `-r {}` matched no name of this node: ",
+            self.rule
+        )?;
+        match &self.why {
+            Unused::OtherNode { node, this } => {
+                write!(f, "it is for node `{node}`, and this node is `{this}`")
+            }
+            Unused::NoMatch {
+                from,
+                kind,
+                unexpanded,
+            } => {
+                let what = match kind {
+                    RuleKind::TopicAndService => "topic, service or action",
+                    RuleKind::Topic => "topic or action",
+                    RuleKind::Service => "service",
+                };
+                write!(f, "no {what} of this node is `{from}`")?;
+                if let Some(u) = unexpanded {
+                    write!(
+                        f,
+                        " (the shell expanded an unquoted `~` to the home directory: quote the rule, -r '{u}')"
+                    )?;
+                }
+                Ok(())
+            }
+            Unused::Fixed { name } => {
+                write!(f, "`{name}` is made by ros2-client and cannot be remapped")
+            }
+            Unused::Shadowed { name, by } => write!(
+                f,
+                "`{name}` was renamed by the earlier rule `-r {by}` (the first matching rule wins)"
+            ),
+        }
+    }
 }
 
 impl Resolver {
@@ -289,7 +391,56 @@ impl Resolver {
             node_name: node_name.to_string(),
             namespace: namespace.to_string(),
             rules,
+            seen: Arc::new(Mutex::new(BTreeSet::new())),
         }
+    }
+
+    /// The name rules that renamed none of the names resolved so far (call it once every
+    /// endpoint of the node is made), in command-line order, each with why; `home` is the
+    /// home directory, to recognise a `~/` the shell expanded.
+    pub fn unused_rules(&self, home: Option<&str>) -> Vec<UnusedRule> {
+        let seen = self.seen.lock().unwrap_or_else(|p| p.into_inner()).clone();
+        let applied: BTreeSet<usize> = seen
+            .iter()
+            .filter_map(|(name, service)| self.first_match_index(name, *service))
+            .collect();
+        self.rules
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !applied.contains(i))
+            .map(|(_, r)| {
+                let why = match &r.node {
+                    Some(n) if *n != self.node_name => Unused::OtherNode {
+                        node: n.clone(),
+                        this: self.node_name.clone(),
+                    },
+                    _ => {
+                        let from = self.expand(&r.from).unwrap_or_else(|_| r.from.clone());
+                        let shadowed = seen.iter().find_map(|(name, service)| {
+                            (*name == from && kind_applies(r.kind, *service))
+                                .then(|| self.first_match(name, *service))
+                                .flatten()
+                                .map(|by| (name.clone(), rule_text(by)))
+                        });
+                        match shadowed {
+                            Some((name, by)) => Unused::Shadowed { name, by },
+                            None if FIXED_NAMES.contains(&from.as_str()) => {
+                                Unused::Fixed { name: from }
+                            }
+                            None => Unused::NoMatch {
+                                from,
+                                kind: r.kind,
+                                unexpanded: shell_expanded(r, home),
+                            },
+                        }
+                    }
+                };
+                UnusedRule {
+                    rule: rule_text(r),
+                    why,
+                }
+            })
+            .collect()
     }
 
     /// The node's name.
@@ -372,15 +523,18 @@ impl Resolver {
 
     /// The first rule for this node and this kind whose expanded FROM is `expanded`.
     fn first_match(&self, expanded: &str, service: bool) -> Option<&RemapRule> {
-        self.rules.iter().find(|r| {
-            let kind_ok = match r.kind {
-                RuleKind::TopicAndService => true,
-                RuleKind::Topic => !service,
-                RuleKind::Service => service,
-            };
+        self.first_match_index(expanded, service)
+            .map(|i| &self.rules[i])
+    }
+
+    /// The index of [`Self::first_match`]'s rule.
+    fn first_match_index(&self, expanded: &str, service: bool) -> Option<usize> {
+        self.rules.iter().position(|r| {
             let node_ok = r.node.as_deref().is_none_or(|n| n == self.node_name);
             // a FROM that does not expand (cannot happen for parsed rules) matches nothing
-            kind_ok && node_ok && self.expand(&r.from).is_ok_and(|f| f == expanded)
+            kind_applies(r.kind, service)
+                && node_ok
+                && self.expand(&r.from).is_ok_and(|f| f == expanded)
         })
     }
 
@@ -393,6 +547,10 @@ impl Resolver {
         };
         let expanded = self.expand(name).map_err(|e| bad(name, e, None))?;
         validate_full(&expanded).map_err(|e| bad(&expanded, e, None))?;
+        self.seen
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert((expanded.clone(), service));
         let Some(rule) = self.first_match(&expanded, service) else {
             return Ok(expanded);
         };
@@ -402,6 +560,28 @@ impl Resolver {
         validate_full(&out).map_err(|e| bad(&out, e, Some(rule)))?;
         Ok(out)
     }
+}
+
+/// Does a rule of `kind` apply to a service name (`service`) or a topic or action name?
+fn kind_applies(kind: RuleKind, service: bool) -> bool {
+    match kind {
+        RuleKind::TopicAndService => true,
+        RuleKind::Topic => !service,
+        RuleKind::Service => service,
+    }
+}
+
+/// The rule with `~/` for its FROM's leading `home/` (an unquoted `-r ~/x:=y` reaches the node as
+/// `-r /home/user/x:=y`), if FROM starts so.
+fn shell_expanded(r: &RemapRule, home: Option<&str>) -> Option<String> {
+    let home = home?.trim_end_matches('/');
+    if home.is_empty() {
+        return None;
+    }
+    let rest = r.from.strip_prefix(home)?.strip_prefix('/')?;
+    let mut unexpanded = r.clone();
+    unexpanded.from = format!("~/{rest}");
+    Some(rule_text(&unexpanded))
 }
 
 /// The rule as written on the command line.
@@ -467,7 +647,7 @@ mod tests {
 
     #[test]
     fn rules_match_the_expanded_name_and_the_first_match_wins() {
-        // the same cases as tests/ros_remap.rs checks against rclpy
+        // the same cases as tests/ros_graph.rs checks against rclpy
         let n = r("hopf_wheelset", "/", &["~/hopf_point:=/rig/hopf"]);
         assert_eq!(n.topic("~/hopf_point").unwrap(), "/rig/hopf");
         assert_eq!(n.topic("~/branch").unwrap(), "/hopf_wheelset/branch");
@@ -566,6 +746,66 @@ mod tests {
                 namespace: "/rig".into()
             }
         );
+    }
+
+    #[test]
+    fn rules_that_renamed_nothing_are_named_with_why() {
+        let n = r(
+            "hopf_wheelset",
+            "/",
+            &[
+                "/root/forward_speed:=/vehicle/speed",
+                "~/branch:=/x",
+                "/hopf_wheelset/branch:=/y",
+                "rosservice://~/hopf_point:=/z",
+                "other:~/branch:=/w",
+                "~/hopf_point:=/v",
+                "forward_speed:=/u",
+                "/rosout:=/log",
+            ],
+        );
+        for name in ["~/branch", "~/hopf_point", "~/forward_speed"] {
+            n.topic(name).unwrap();
+        }
+        // a clone shares the record of resolved names
+        n.clone().service("~/get_orbit").unwrap();
+        let unused: Vec<String> = n
+            .unused_rules(Some("/root"))
+            .iter()
+            .map(|u| u.to_string())
+            .collect();
+        assert_eq!(
+            unused,
+            [
+                "remap rule `-r /root/forward_speed:=/vehicle/speed` matched no name of this node: no topic, service or action of this node is `/root/forward_speed` (the shell expanded an unquoted `~` to the home directory: quote the rule, -r '~/forward_speed:=/vehicle/speed')",
+                "remap rule `-r /hopf_wheelset/branch:=/y` matched no name of this node: `/hopf_wheelset/branch` was renamed by the earlier rule `-r ~/branch:=/x` (the first matching rule wins)",
+                "remap rule `-r rosservice://~/hopf_point:=/z` matched no name of this node: no service of this node is `/hopf_wheelset/hopf_point`",
+                "remap rule `-r other:~/branch:=/w` matched no name of this node: it is for node `other`, and this node is `hopf_wheelset`",
+                "remap rule `-r forward_speed:=/u` matched no name of this node: no topic, service or action of this node is `/forward_speed`",
+                "remap rule `-r /rosout:=/log` matched no name of this node: `/rosout` is made by ros2-client and cannot be remapped",
+            ]
+        );
+        // without a home directory, or another one, no hint
+        let u = n.unused_rules(None);
+        assert!(matches!(
+            &u[0].why,
+            Unused::NoMatch {
+                unexpanded: None,
+                ..
+            }
+        ));
+        let u = n.unused_rules(Some("/home/someone/"));
+        assert!(matches!(
+            &u[0].why,
+            Unused::NoMatch {
+                unexpanded: None,
+                ..
+            }
+        ));
+        // every rule used: none reported
+        let n = r("hopf_wheelset", "/", &["~/branch:=/x"]);
+        n.topic("~/branch").unwrap();
+        assert!(n.unused_rules(Some("/root")).is_empty());
     }
 
     #[test]

@@ -180,6 +180,12 @@ async fn run(
     let chart = super::chart_action::create(&mut node, &names, &reply_qos(), &latched_qos())?;
     let monitor = super::monitor::create(&mut node, &names)?;
     let param_servers = param_services::create(&mut node, &names, service_qos(), reply_qos())?;
+    // every name is made: a rule that renamed none of them is most likely a mistake (an
+    // unquoted `~/` the shell expanded, a relative FROM for a private name)
+    let home = std::env::var("HOME").ok();
+    for unused in names.unused_rules(home.as_deref()) {
+        log.warn(&unused.to_string());
+    }
     let node = Arc::new(node);
     if super::sim_time::at_start_up(&ros) {
         super::sim_time::follow(&node);

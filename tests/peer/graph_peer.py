@@ -191,7 +191,8 @@ def cmd_rosout(node, a):
     t0 = time.monotonic()
     while time.monotonic() - t0 < a.linger:
         rclpy.spin_once(node, timeout_sec=0.05)
-    return {'records': [{'msg': m.msg, 'stamp': m.stamp.sec + m.stamp.nanosec * 1e-9,
+    return {'records': [{'msg': m.msg, 'level': m.level,
+                         'stamp': m.stamp.sec + m.stamp.nanosec * 1e-9,
                          'age_s': t - (m.stamp.sec + m.stamp.nanosec * 1e-9)}
                         for m, t in got]}
 
