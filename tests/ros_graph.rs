@@ -673,3 +673,55 @@ fn the_run_and_rclpy_lines_of_docs_ros_md_work_as_written() {
         "{stdout}"
     );
 }
+
+/// Issue 25: every line of a fenced ```bash / ```sh block of README.md and docs/ros.md that
+/// starts the node (`./target/release/hopf-wheelset node …`, `cargo run --release -- node …`),
+/// word-split by bash as pasted (`common::bash_words`), starts it with those words from the
+/// repository's root (on the `ROS_DOMAIN_ID` the line sets, else 127): it computes revision 0
+/// (through the continued branch), logs no error and no warning but the one Weber's sweep gives
+/// on the worn profile (so every remap rule of the line renamed a name: a rule that renames
+/// nothing is warned about), and is still running. The other lines are checked by
+/// `docs_commands`.
+#[test]
+fn the_node_lines_of_the_docs_start_with_every_remap_rule_used() {
+    if !ready("the_node_lines_of_the_docs") {
+        return;
+    }
+    let mut started = 0;
+    for line in doc_command_lines() {
+        let words = bash_words(&line.text);
+        let Some((env, args)) = program_args(&words) else {
+            continue;
+        };
+        if args.first().is_none_or(|a| a != "node") {
+            continue;
+        }
+        let domain = env
+            .iter()
+            .find(|(k, _)| k == "ROS_DOMAIN_ID")
+            .map_or(127, |(_, v)| v.parse().unwrap());
+        let mut cmd = Command::new(BIN);
+        cmd.args(&args)
+            .envs(env.iter().map(|(k, v)| (k, v)))
+            .current_dir(root());
+        let mut node = NodeProc::spawn(cmd, domain);
+        node.wait_log("monitoring: forward speed from");
+        // the continued branch comes after Weber's sweep and its log line
+        node.wait_log("parameter revision 0: continued branch");
+        let log = node.log();
+        // the one warning a pasted line may give: Weber's sweep cannot start on the worn
+        // profile (`params/flange_worn.yaml`; the continued branch is computed on its own)
+        let warnings: Vec<&str> = log
+            .lines()
+            .filter(|l| l.starts_with("[WARN]") || l.starts_with("[ERROR]"))
+            .filter(|l| !l.contains("Weber's sweep found no orbit"))
+            .collect();
+        assert!(warnings.is_empty(), "{line}:\n{log}");
+        assert!(
+            node.child.try_wait().unwrap().is_none(),
+            "{line}: exited\n{log}"
+        );
+        started += 1;
+    }
+    assert!(started >= 7, "{started} node lines started");
+}

@@ -32,6 +32,8 @@ mod chart_cli;
 #[cfg(feature = "cli")]
 mod common;
 #[cfg(feature = "cli")]
+mod docs_commands;
+#[cfg(feature = "cli")]
 mod flange_cli;
 #[cfg(feature = "cli")]
 mod golden_outputs;

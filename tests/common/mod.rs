@@ -573,3 +573,147 @@ pub fn run_measured(cmd: &mut Command) -> Measured {
         max_rss_kb,
     }
 }
+
+/// The home directory the doc lines are word-split with ([`bash_words`]): a `~` bash expanded
+/// shows as this prefix.
+pub const DOCS_HOME: &str = "/docs-test-home";
+
+/// One command line of a fenced ```bash or ```sh block of a doc file.
+#[derive(Debug, Clone)]
+pub struct DocLine {
+    /// `README.md`, `docs/ros.md`.
+    pub file: &'static str,
+    /// The line number of its first line.
+    pub line: usize,
+    /// The command as bash reads it: continuations (`\` at the end) joined.
+    pub text: String,
+}
+
+impl std::fmt::Display for DocLine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}:{}: {}", self.file, self.line, self.text)
+    }
+}
+
+/// Every command line of the fenced ```bash and ```sh blocks of README.md and docs/ros.md, in
+/// order: continuations joined, blank lines and lines that are only a comment dropped
+/// (a comment after a command stays: bash drops it).
+pub fn doc_command_lines() -> Vec<DocLine> {
+    let mut out = Vec::new();
+    for file in ["README.md", "docs/ros.md"] {
+        let text = std::fs::read_to_string(root().join(file)).unwrap();
+        let mut in_block = false;
+        let mut cur: Option<DocLine> = None;
+        for (i, l) in text.lines().enumerate() {
+            if let Some(lang) = l.strip_prefix("```") {
+                in_block = !in_block && (lang == "bash" || lang == "sh");
+                continue;
+            }
+            if !in_block {
+                continue;
+            }
+            let c = cur.get_or_insert_with(|| DocLine {
+                file,
+                line: i + 1,
+                text: String::new(),
+            });
+            if c.text.is_empty() && (l.trim().is_empty() || l.trim_start().starts_with('#')) {
+                cur = None;
+                continue;
+            }
+            match l.strip_suffix('\\') {
+                Some(head) => c.text.push_str(head),
+                None => {
+                    c.text.push_str(l);
+                    out.extend(cur.take());
+                }
+            }
+        }
+        assert!(
+            cur.is_none() && !in_block,
+            "{file}: an unclosed block or continuation"
+        );
+    }
+    out
+}
+
+/// The words bash makes of the first command of `line` (word splitting, quote removal, tilde
+/// expansion with `HOME` = [`DOCS_HOME`]; no globbing), from bash itself: `eval "set -- LINE"`
+/// in a scratch directory with no `PATH`, so that nothing but bash's builtins could run (a
+/// redirection creates its file there). A line with a command substitution is refused.
+pub fn bash_words(line: &str) -> Vec<String> {
+    let code = without_comment(line);
+    assert!(
+        !code.contains('`') && !code.contains("$("),
+        "a doc line with a command substitution, not word-split here: {line}"
+    );
+    let scratch = std::env::temp_dir().join(format!("hopf-docwords-{}", std::process::id()));
+    std::fs::create_dir_all(&scratch).unwrap();
+    let out = Command::new("bash")
+        .arg("-c")
+        .arg(format!(
+            r#"HOME={DOCS_HOME}; PATH=/nonexistent; set -f; eval "set -- $1" 2>/dev/null; printf '%s\0' "$@""#
+        ))
+        .arg("bash")
+        .arg(line)
+        .current_dir(&scratch)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    std::fs::remove_dir_all(&scratch).ok();
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .split_terminator('\0')
+        .map(str::to_string)
+        .collect()
+}
+
+/// `line` up to its comment: an unquoted `#` at the start of a word (a guard's view of bash's
+/// rule; bash itself does the splitting).
+fn without_comment(line: &str) -> &str {
+    let (mut single, mut double, mut prev) = (false, false, ' ');
+    for (i, c) in line.char_indices() {
+        match c {
+            '\'' if !double => single = !single,
+            '"' if !single && prev != '\\' => double = !double,
+            '#' if !single && !double && prev.is_whitespace() => return &line[..i],
+            _ => {}
+        }
+        prev = c;
+    }
+    line
+}
+
+/// The environment assignments of a command line (`NAME=VALUE` before the program).
+pub type Assignments = Vec<(String, String)>;
+
+/// How a doc line runs the program, if it does: the environment assignments before it and the
+/// arguments after `./target/release/hopf-wheelset` or `cargo run --release --`.
+pub fn program_args(words: &[String]) -> Option<(Assignments, Vec<String>)> {
+    let assignments = words
+        .iter()
+        .take_while(|w| {
+            w.split_once('=').is_some_and(|(k, _)| {
+                !k.is_empty() && k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+            })
+        })
+        .count();
+    let env = words[..assignments]
+        .iter()
+        .map(|w| {
+            let (k, v) = w.split_once('=').unwrap();
+            (k.to_string(), v.to_string())
+        })
+        .collect();
+    let rest = &words[assignments..];
+    let args = match rest {
+        [p, args @ ..] if p == "./target/release/hopf-wheelset" => args,
+        [c, r, rel, dd, args @ ..]
+            if c == "cargo" && r == "run" && rel == "--release" && dd == "--" =>
+        {
+            args
+        }
+        _ => return None,
+    };
+    Some((env, args.to_vec()))
+}
