@@ -92,3 +92,33 @@ fn flange_parameters_are_refused_with_the_rule() {
         "{err}"
     );
 }
+
+/// Issue 25: `orbit --json` lists the orbits at a speed by increasing max|z|, as `~/get_orbit`
+/// does from the flanged branch (`ros_monitor`: `[false, true]` at 2.95 m/s): on the worn
+/// profile at 2.95 m/s (bistable range) the unstable orbit, max|y| = max|z|·b = 6.858 mm, then
+/// the stable one, 9.187 mm, although the continued branch reaches the stable one first (it
+/// starts from a flange-contact orbit: Weber's sweep finds none there).
+#[test]
+fn orbit_lists_the_orbits_at_a_speed_by_increasing_amplitude() {
+    let (code, out, err) = cli(&[
+        "orbit",
+        "--speed",
+        "2.95",
+        "--params",
+        "params/flange_worn.yaml",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let b = v["config"]["wheelset"]["semi_gauge"].as_f64().unwrap();
+    let orbits: Vec<(bool, f64)> = v["orbits"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| {
+            let mm = o["lateral_amplitude"].as_f64().unwrap() * b * 1e3;
+            (o["stable"].as_bool().unwrap(), (mm * 1e3).round() / 1e3)
+        })
+        .collect();
+    assert_eq!(orbits, [(false, 6.858), (true, 9.187)], "{out}");
+}

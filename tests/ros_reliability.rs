@@ -214,7 +214,7 @@ fn a_peer_killed_mid_transfer_and_restarted_under_its_name_gets_everything_again
         return;
     }
     // a large latched time series (20 000 samples, 800 kB) and a get_orbit call for 100 000
-    // samples (capped to the 60 kB one answer carries): the peer dies while these are on their
+    // samples (4 MB, the most one answer carries): the peer dies while these are on their
     // way (in some runs the time series had arrived)
     let node = NodeProc::start(42, &["-p", "simulation_samples:=20000"]);
     node.wait_log("continued branch:");

@@ -323,7 +323,10 @@ pub fn check_request(h: &HopfPoint, speed: f64, samples: usize) -> Result<(), Re
 
 /// All periodic orbits of `branch` at forward speed `speed` (m/s), each solved exactly at
 /// `Γ = f k/(m V)` with the branch's own parameters, with `samples` samples per period (0:
-/// none). Refused with the reason: see [`RequestError`].
+/// none), by increasing max|z| (past a fold the smaller, unstable orbit first: the same order
+/// whichever end the branch was followed from, and as the flanged branch's
+/// [`crate::branch::flange::Problem::orbits_at_speed`]). Refused with the reason: see
+/// [`RequestError`].
 pub fn orbits_at_speed(
     branch: &impl Source,
     speed: f64,
@@ -381,6 +384,7 @@ pub fn orbits_at_speed(
             coverage: branch.coverage(),
         });
     }
+    out.sort_by(|a, b| a.lateral_amplitude.total_cmp(&b.lateral_amplitude));
     Ok(out)
 }
 

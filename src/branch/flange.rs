@@ -1061,7 +1061,8 @@ impl<'a> Problem<'a> {
         Ok(Some((p, n + 1)))
     }
 
-    /// Every orbit of `branch` at forward speed `speed` (m/s): on each segment of the branch
+    /// Every orbit of `branch` at forward speed `speed` (m/s), by increasing max|z| (in the
+    /// bistable range the unstable orbit first, then the stable one): on each segment of the branch
     /// whose speeds bracket it (the first from the Hopf point, on sections of fixed amplitude
     /// `ε = pᵀs`; the others on hyperplanes normal to the segment's chord), the section whose
     /// orbit has `Γ = f k/(m V)` to 1e-13, by the Illinois method; then re-solved at exactly
@@ -1139,6 +1140,9 @@ impl<'a> Problem<'a> {
                 found(p, &mut out, &mut stats);
             }
         }
+        // by increasing max|z|, as `at_speed::orbits_at_speed` (the same order whichever way
+        // the branch was traversed)
+        out.sort_by(|a, b| a.lateral_amplitude.total_cmp(&b.lateral_amplitude));
         Ok(out)
     }
 

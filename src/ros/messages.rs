@@ -767,7 +767,7 @@ pub struct GetOrbitResponse {
     pub message: String,
     /// parameter set of the branch used (see HopfPoint)
     pub parameters_revision: u32,
-    /// the orbits at that speed, in order along the branch (empty on failure)
+    /// the orbits at that speed, by increasing lateral amplitude (empty on failure)
     pub orbits: Vec<Orbit>,
     /// newest accepted parameter revision; > `parameters_revision`: its branch is still being
     /// computed and this answer is from the older set (`message` says so)
