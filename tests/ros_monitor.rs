@@ -51,6 +51,36 @@ fn critical_speeds_and_the_flanged_get_orbit_match_the_core() {
     let file = root().join(WORN);
     let node = NodeProc::start(71, &["--params-file", file.to_str().unwrap()]);
     node.wait_log("critical speeds:");
+    // issue 25: Weber's sweep cannot start on this profile; that is a WARN saying what failed
+    // (before: an INFO line "0 branch points up to V = NaN m/s"), on stderr and /rosout
+    let log = node.log();
+    let weber = log
+        .lines()
+        .find(|l| l.contains("Weber's sweep"))
+        .unwrap_or_else(|| panic!("no line about Weber's sweep:\n{log}"));
+    let words = "parameter revision 0: Weber's sweep found no orbit (0 of 25)";
+    assert!(
+        weber.starts_with("[WARN]") && weber.contains(words),
+        "{weber}"
+    );
+    assert!(
+        weber.contains("Weber's iteration stopped converging at epsilon = 0.020000: an iterate left the domain")
+            && !weber.contains("NaN m/s"),
+        "{weber}"
+    );
+    let rosout = peer_script_in(
+        "graph_peer.py",
+        71,
+        &["rosout", "hopf_wheelset", "--linger", "0.3"],
+    )
+    .unwrap_or_else(|e| panic!("{e}\nnode log:\n{}", node.log()));
+    let records = rosout["records"].as_array().unwrap();
+    assert!(
+        records
+            .iter()
+            .any(|r| r["level"] == 30 && r["msg"].as_str().is_some_and(|m| m.contains(words))),
+        "{records:?}"
+    );
     let got = monitor(&node, &["critical", "/hopf_wheelset"]);
     let want = cli_args(&["critical-speeds", "--json", "--params", WORN]);
     let c = &want["critical_speeds"];
@@ -499,6 +529,8 @@ fn check_diagnostics(out: &Value, c: &Value, rate: f64, timeout: f64) {
         assert_eq!(sts.len(), 1, "{d}");
         let st = &sts[0];
         assert_eq!(st["name"], "hopf_wheelset");
+        // issue 25: not empty, the node's fully qualified name
+        assert_eq!(st["hardware_id"], "/hopf_wheelset", "{st}");
         let level = st["level"].as_u64().unwrap();
         let msg = st["message"].as_str().unwrap();
         if let Some(v) = value(st, "speed (m/s)").map(|v| v.parse::<f64>().unwrap()) {

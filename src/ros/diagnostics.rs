@@ -18,8 +18,16 @@ use super::monitor_msgs::{DiagnosticArray, DiagnosticStatus, HuntingState, KeyVa
 use ros2_client::Publisher;
 use std::sync::Arc;
 
-/// Publishes the node's status until the node stops.
-pub async fn run(mon: Arc<Monitor>, publisher: Publisher<DiagnosticArray>, name: String) {
+/// Publishes the node's status until the node stops: `name` is the status's name (the node's
+/// fully qualified name without the leading `/`),
+/// `hardware_id` the fully qualified name (`/rig/front`): the one thing this software status
+/// belongs to, which aggregators can match on.
+pub async fn run(
+    mon: Arc<Monitor>,
+    publisher: Publisher<DiagnosticArray>,
+    name: String,
+    hardware_id: String,
+) {
     loop {
         let settings = mon.settings();
         let sample = mon.last_valid();
@@ -41,6 +49,7 @@ pub async fn run(mon: Arc<Monitor>, publisher: Publisher<DiagnosticArray>, name:
             &inputs,
         );
         st.name = name.clone();
+        st.hardware_id = hardware_id.clone();
         if let Some(s) = &sample {
             st.values
                 .push(kv("speed source", s.input.word().to_string()));

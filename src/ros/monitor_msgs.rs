@@ -349,7 +349,7 @@ pub struct DiagnosticStatus {
     pub name: String,
     /// the state in words
     pub message: String,
-    /// hardware identifier (empty)
+    /// hardware identifier: the node's fully qualified name (`/hopf_wheelset`)
     pub hardware_id: String,
     /// the numbers
     pub values: Vec<KeyValue>,

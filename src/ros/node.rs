@@ -216,7 +216,12 @@ async fn run(
         .to_string();
     let (mon, diagnostics) =
         super::monitor::spawn(monitor, current, Arc::clone(&bridge), log.clone());
-    tokio::spawn(super::diagnostics::run(mon, diagnostics, status_name));
+    tokio::spawn(super::diagnostics::run(
+        mon,
+        diagnostics,
+        status_name,
+        node.fully_qualified_name(),
+    ));
     super::chart_action::spawn(chart, Arc::clone(&bridge), log.clone())?;
     let refused =
         wait_until_stopped(&ctx, &node.fully_qualified_name(), allow_duplicate, &log).await;

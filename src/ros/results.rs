@@ -272,16 +272,28 @@ async fn weber_step(
     }
     let msg = match &branch {
         Ok(b) => {
-            log.info(&format!(
-                "parameter revision {}: {} branch points up to V = {:.4} m/s in {secs:.3} s{}",
-                job.revision,
-                b.points.len(),
-                b.points.last().map_or(f64::NAN, |p| p.speed),
-                b.stopped
-                    .as_ref()
-                    .map(|s| format!("; {s}"))
-                    .unwrap_or_default()
-            ));
+            let rev = job.revision;
+            let asked = job.config.branch.epsilon_points;
+            // a sweep that stops where Weber's iteration stops converging is the paper's
+            // algorithm reaching its range (README: near V/V0 = 1.2), with a valid partial
+            // result: INFO, saying where and why; one that found no orbit at all is a failure
+            // of ~/branch: a WARN saying what failed (never a speed of NaN m/s)
+            match (&b.stopped, b.points.last()) {
+                (None, last) => log.info(&format!(
+                    "parameter revision {rev}: {} branch points up to V = {:.4} m/s in {secs:.3} s",
+                    b.points.len(),
+                    last.map_or(f64::NAN, |p| p.speed),
+                )),
+                (Some(stop), Some(last)) => log.info(&format!(
+                    "parameter revision {rev}: {} branch points up to V = {:.4} m/s in {secs:.3} s ({} of {asked} orbits: {stop})",
+                    b.points.len(),
+                    last.speed,
+                    b.points.len(),
+                )),
+                (Some(stop), None) => log.warn(&format!(
+                    "parameter revision {rev}: Weber's sweep found no orbit (0 of {asked}) in {secs:.3} s: {stop}; ~/branch has no points (~/continued_branch and ~/critical_speeds are computed on their own)"
+                )),
+            }
             hopf_msg.branch_status = ResultStatus::valid();
             let mut m = messages::Branch::new(id, &job.config, b, secs);
             m.hopf = hopf_msg.clone();
