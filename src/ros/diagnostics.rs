@@ -18,16 +18,13 @@ use super::monitor_msgs::{DiagnosticArray, DiagnosticStatus, HuntingState, KeyVa
 use ros2_client::Publisher;
 use std::sync::Arc;
 
-/// Publishes the node's status until the node stops: `name` is the status's name (the node's
-/// fully qualified name without the leading `/`),
-/// `hardware_id` the fully qualified name (`/rig/front`): the one thing this software status
-/// belongs to, which aggregators can match on.
-pub async fn run(
-    mon: Arc<Monitor>,
-    publisher: Publisher<DiagnosticArray>,
-    name: String,
-    hardware_id: String,
-) {
+/// Publishes the node's status until the node stops, for the node `fq` (`/rig/front`): the
+/// status's name is that without the leading `/` (`rig/front`), its `hardware_id` the fully
+/// qualified name itself (the one thing this software status belongs to, which aggregators
+/// can match on).
+pub async fn run(mon: Arc<Monitor>, publisher: Publisher<DiagnosticArray>, fq: String) {
+    let name = fq.trim_start_matches('/').to_string();
+    let hardware_id = fq;
     loop {
         let settings = mon.settings();
         let sample = mon.last_valid();

@@ -180,12 +180,7 @@ async fn run(
     let chart = super::chart_action::create(&mut node, &names, &reply_qos(), &latched_qos())?;
     let monitor = super::monitor::create(&mut node, &names)?;
     let param_servers = param_services::create(&mut node, &names, service_qos(), reply_qos())?;
-    // every name is made: a rule that renamed none of them is most likely a mistake (an
-    // unquoted `~/` the shell expanded, a relative FROM for a private name)
-    let home = std::env::var("HOME").ok();
-    for unused in names.unused_rules(home.as_deref()) {
-        log.warn(&unused.to_string());
-    }
+    warn_about_unused_rules(&names, &log);
     let node = Arc::new(node);
     if super::sim_time::at_start_up(&ros) {
         super::sim_time::follow(&node);
@@ -210,18 +205,10 @@ async fn run(
         m.forward_speed, m.odom, m.hunting_state, m.diagnostics
     ));
     let current = spawn_computation(endpoints, jobs, &bridge, &log);
-    let status_name = node
-        .fully_qualified_name()
-        .trim_start_matches('/')
-        .to_string();
     let (mon, diagnostics) =
         super::monitor::spawn(monitor, current, Arc::clone(&bridge), log.clone());
-    tokio::spawn(super::diagnostics::run(
-        mon,
-        diagnostics,
-        status_name,
-        node.fully_qualified_name(),
-    ));
+    let fq = node.fully_qualified_name();
+    tokio::spawn(super::diagnostics::run(mon, diagnostics, fq));
     super::chart_action::spawn(chart, Arc::clone(&bridge), log.clone())?;
     let refused =
         wait_until_stopped(&ctx, &node.fully_qualified_name(), allow_duplicate, &log).await;
@@ -237,6 +224,16 @@ async fn run(
             code: EXIT_DUPLICATE,
         })
     })
+}
+
+/// Warns about every remap rule that renamed none of the node's names (call it once they are
+/// all made): most likely a mistake, an unquoted `~/` the shell expanded or a relative FROM for
+/// a private name.
+fn warn_about_unused_rules(names: &Resolver, log: &Log) {
+    let home = std::env::var("HOME").ok();
+    for unused in names.unused_rules(home.as_deref()) {
+        log.warn(&unused.to_string());
+    }
 }
 
 /// The node with its declared parameters (validated and applied through `bridge`), its
