@@ -287,6 +287,69 @@ fn a_bad_remap_rule_stops_the_node_naming_the_rule_and_the_reason() {
     }
 }
 
+/// Issue 25: a remap rule that renamed none of the node's names is warned about (stderr and
+/// `/rosout`, level WARN), once per rule, naming the rule and why: an unquoted
+/// `-r ~/forward_speed:=…` as bash passes it (`~` expanded to `$HOME`), with the quoted rule to
+/// write instead; a relative FROM for a private name; a rule for another node. A rule that
+/// renamed a name is not named.
+#[test]
+fn a_remap_rule_that_matched_no_name_is_warned_about_naming_it() {
+    if !ready("a_remap_rule_that_matched_no_name") {
+        return;
+    }
+    let mut cmd = Command::new(BIN);
+    cmd.env("HOME", "/home/tester").args([
+        "node",
+        "--ros-args",
+        "-r",
+        "/home/tester/forward_speed:=/vehicle/speed",
+        "-r",
+        "~/hunting_state:=/vehicle/hunting",
+        "-r",
+        "forward_speed:=/u",
+        "-r",
+        "other:~/branch:=/w",
+    ]);
+    let node = NodeProc::spawn(cmd, 126);
+    let started = node.wait_log("monitoring: forward speed from");
+    let want = [
+        "remap rule `-r /home/tester/forward_speed:=/vehicle/speed` matched no name of this node: no topic, service or action of this node is `/home/tester/forward_speed` (the shell expanded an unquoted `~` to the home directory: quote the rule, -r '~/forward_speed:=/vehicle/speed')",
+        "remap rule `-r forward_speed:=/u` matched no name of this node: no topic, service or action of this node is `/forward_speed`",
+        "remap rule `-r other:~/branch:=/w` matched no name of this node: it is for node `other`, and this node is `hopf_wheelset`",
+    ];
+    let log = node.log();
+    let warned: Vec<&str> = log
+        .lines()
+        .filter(|l| l.contains("matched no name"))
+        .collect();
+    assert_eq!(warned.len(), want.len(), "{log}");
+    for (line, w) in warned.iter().zip(want) {
+        assert!(
+            line.contains("WARN") && line.ends_with(w),
+            "`{line}` is not `{w}`"
+        );
+    }
+    // the rule that renamed a name is not named, and it renamed it
+    assert!(!log.contains("`-r ~/hunting_state"), "{log}");
+    assert!(started.contains("publishing /vehicle/hunting"), "{started}");
+    // the same warnings on /rosout, as WARN (30)
+    let got =
+        graph_peer(126, &["rosout", "hopf_wheelset", "--linger", "0.5"]).unwrap_or_else(|e| {
+            panic!(
+                "{e}
+node log:
+{}",
+                node.log()
+            )
+        });
+    let records = got["records"].as_array().unwrap();
+    for w in want {
+        let r: Vec<&Value> = records.iter().filter(|r| r["msg"] == w).collect();
+        assert_eq!(r.len(), 1, "`{w}` on /rosout: {records:?}");
+        assert_eq!(r[0]["level"], 30, "{:?}", r[0]);
+    }
+}
+
 /// The RIHS01 hash the node computes for `ty` (`pkg/msg/Type`, `pkg/srv/Service`).
 fn rihs01(ty: &str) -> String {
     hopf_wheelset::ros::type_hash::rihs01(ty).unwrap()
@@ -609,4 +672,56 @@ fn the_run_and_rclpy_lines_of_docs_ros_md_work_as_written() {
         last.starts_with("True ") && last.contains(", 100)"),
         "{stdout}"
     );
+}
+
+/// Issue 25: every line of a fenced ```bash / ```sh block of README.md and docs/ros.md that
+/// starts the node (`./target/release/hopf-wheelset node …`, `cargo run --release -- node …`),
+/// word-split by bash as pasted (`common::bash_words`), starts it with those words from the
+/// repository's root (on the `ROS_DOMAIN_ID` the line sets, else 127): it computes revision 0
+/// (through the continued branch), logs no error and no warning but the one Weber's sweep gives
+/// on the worn profile (so every remap rule of the line renamed a name: a rule that renames
+/// nothing is warned about), and is still running. The other lines are checked by
+/// `docs_commands`.
+#[test]
+fn the_node_lines_of_the_docs_start_with_every_remap_rule_used() {
+    if !ready("the_node_lines_of_the_docs") {
+        return;
+    }
+    let mut started = 0;
+    for line in doc_command_lines() {
+        let words = bash_words(&line.text);
+        let Some((env, args)) = program_args(&words) else {
+            continue;
+        };
+        if args.first().is_none_or(|a| a != "node") {
+            continue;
+        }
+        let domain = env
+            .iter()
+            .find(|(k, _)| k == "ROS_DOMAIN_ID")
+            .map_or(127, |(_, v)| v.parse().unwrap());
+        let mut cmd = Command::new(BIN);
+        cmd.args(&args)
+            .envs(env.iter().map(|(k, v)| (k, v)))
+            .current_dir(root());
+        let mut node = NodeProc::spawn(cmd, domain);
+        node.wait_log("monitoring: forward speed from");
+        // the continued branch comes after Weber's sweep and its log line
+        node.wait_log("parameter revision 0: continued branch");
+        let log = node.log();
+        // the one warning a pasted line may give: Weber's sweep cannot start on the worn
+        // profile (`params/flange_worn.yaml`; the continued branch is computed on its own)
+        let warnings: Vec<&str> = log
+            .lines()
+            .filter(|l| l.starts_with("[WARN]") || l.starts_with("[ERROR]"))
+            .filter(|l| !l.contains("Weber's sweep found no orbit"))
+            .collect();
+        assert!(warnings.is_empty(), "{line}:\n{log}");
+        assert!(
+            node.child.try_wait().unwrap().is_none(),
+            "{line}: exited\n{log}"
+        );
+        started += 1;
+    }
+    assert!(started >= 7, "{started} node lines started");
 }

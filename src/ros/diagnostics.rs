@@ -18,8 +18,13 @@ use super::monitor_msgs::{DiagnosticArray, DiagnosticStatus, HuntingState, KeyVa
 use ros2_client::Publisher;
 use std::sync::Arc;
 
-/// Publishes the node's status until the node stops.
-pub async fn run(mon: Arc<Monitor>, publisher: Publisher<DiagnosticArray>, name: String) {
+/// Publishes the node's status until the node stops, for the node `fq` (`/rig/front`): the
+/// status's name is that without the leading `/` (`rig/front`), its `hardware_id` the fully
+/// qualified name itself (the one thing this software status belongs to, which aggregators
+/// can match on).
+pub async fn run(mon: Arc<Monitor>, publisher: Publisher<DiagnosticArray>, fq: String) {
+    let name = fq.trim_start_matches('/').to_string();
+    let hardware_id = fq;
     loop {
         let settings = mon.settings();
         let sample = mon.last_valid();
@@ -41,6 +46,7 @@ pub async fn run(mon: Arc<Monitor>, publisher: Publisher<DiagnosticArray>, name:
             &inputs,
         );
         st.name = name.clone();
+        st.hardware_id = hardware_id.clone();
         if let Some(s) = &sample {
             st.values
                 .push(kv("speed source", s.input.word().to_string()));
