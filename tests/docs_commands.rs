@@ -118,10 +118,18 @@ fn every_remap_rule_of_the_docs_survives_bash_and_every_cli_line_runs() {
         match program_args(&words) {
             Some((_, args)) if args.first().is_some_and(|a| a == "node") => nodes += 1,
             Some((env, args)) => {
-                // a fresh directory per line, with the repository's parameter files
+                // a fresh directory per line, with the repository's parameter files and docs
                 let _ = std::fs::remove_dir_all(&scratch);
                 std::fs::create_dir_all(&scratch).unwrap();
                 std::os::unix::fs::symlink(root().join("params"), scratch.join("params")).unwrap();
+                // the study files the docs' study lines name (only those: a line writing
+                // figures under docs/ must write into the scratch directory)
+                std::fs::create_dir_all(scratch.join("docs")).unwrap();
+                std::os::unix::fs::symlink(
+                    root().join("docs/studies"),
+                    scratch.join("docs/studies"),
+                )
+                .unwrap();
                 let (code, stdout, stderr) = run_bounded(&args, &env, &scratch);
                 assert_eq!(code, Some(0), "{line}: {stderr}");
                 if args.iter().any(|a| a == "--json") {
