@@ -2,20 +2,7 @@
 //! and the fold columns of the worn profile's p3 chart, and every refusal of a bad request from the CLI (exit code 2,
 //! the message naming the value given and the rule).
 
-use std::process::Command;
-
-fn cli(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_hopf-wheelset"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use crate::common::cli_run as cli;
 
 const WORN: [&str; 2] = ["--params", "params/flange_worn.yaml"];
 

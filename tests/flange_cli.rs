@@ -1,19 +1,6 @@
 //! `hopf-wheelset critical-speeds` and the flange parameters' refusals from the CLI (issue 11).
 
-use std::process::Command;
-
-fn cli(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_hopf-wheelset"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use crate::common::cli_run as cli;
 
 #[test]
 fn critical_speeds_of_the_worn_profile_in_json_and_text() {

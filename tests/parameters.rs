@@ -8,18 +8,7 @@ use hopf_wheelset::params_file::{self, ParamValue, ParamsFileError};
 use std::path::Path;
 use std::process::Command;
 
-fn cli(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_hopf-wheelset"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use crate::common::cli_run as cli;
 
 fn refused(change: impl Fn(&mut WheelsetParams), name: &str, words: &str) {
     let mut p = WheelsetParams::paper();

@@ -243,6 +243,21 @@ pub fn peer_script_in(script: &str, domain: u16, args: &[&str]) -> Result<Value,
     })
 }
 
+/// `hopf-wheelset ARGS…` run in the repository's root: its exit code (−1 if killed by a
+/// signal), stdout and stderr.
+pub fn cli_run(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(BIN)
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
 /// The CLI's JSON for `hopf-wheelset ARGS…`.
 pub fn cli_args(args: &[&str]) -> Value {
     let out = Command::new(BIN).args(args).output().unwrap();
