@@ -63,14 +63,23 @@ pub fn run(a: &ChartArgs) -> Result<Option<String>, String> {
     } else {
         print!("{}", table(&c));
     }
-    Ok((!c.complete).then(|| {
+    Ok(partial(&c))
+}
+
+/// `partial chart: k of n sample values (why)` for a chart that is not complete.
+fn partial(c: &Chart) -> Option<String> {
+    (!c.complete).then(|| {
+        let why = if c.hopf_curve_end == CurveEnd::Cancelled {
+            "cancelled".to_string()
+        } else {
+            format!("the Hopf curve ended {}", c.hopf_curve_end)
+        };
         format!(
-            "partial chart: {} of {} sample values; the Hopf curve ended {}",
+            "partial chart: {} of {} sample values ({why})",
             c.points.len(),
-            c.request.points,
-            c.hopf_curve_end
+            c.request.points
         )
-    }))
+    })
 }
 
 fn regime_name(r: Regime) -> &'static str {
@@ -207,17 +216,9 @@ pub fn table(c: &Chart) -> String {
     for e in &c.fold_curve_ends {
         s += &format!("fold curve {e}\n");
     }
-    if !c.complete {
-        let why = if c.hopf_curve_end == CurveEnd::Cancelled {
-            "cancelled".to_string()
-        } else {
-            format!("the Hopf curve ended {}", c.hopf_curve_end)
-        };
-        s += &format!(
-            "partial chart: {} of {} sample values ({why})\n",
-            c.points.len(),
-            c.request.points
-        );
+    if let Some(p) = partial(c) {
+        s += &p;
+        s += "\n";
     }
     s
 }
